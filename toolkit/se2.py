@@ -1,0 +1,149 @@
+"""SE(2) pose algebra, vectorised over ``(N, 3)`` arrays of ``(x, y, theta)``.
+
+Every module uses these; there is one :func:`wrap_angle` and one compose/inverse in slamkit.
+Poses and increments are in metres and radians. All functions accept a single pose of shape
+``(3,)`` or a stack of shape ``(N, 3)`` and broadcast like numpy.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+
+
+def wrap_angle(angle: np.ndarray | float) -> np.ndarray | float:
+    """Wrap angles to ``[-pi, pi)``.
+
+    Parameters
+    ----------
+    angle : float or ndarray
+        Angles in radians, any shape.
+
+    Returns
+    -------
+    float or ndarray
+        Wrapped angles, same shape.
+    """
+    return (np.asarray(angle) + np.pi) % (2.0 * np.pi) - np.pi
+
+
+def compose(a: np.ndarray, b: np.ndarray) -> np.ndarray:
+    """Pose composition ``a ⊕ b``: apply increment ``b`` expressed in frame ``a``.
+
+    Parameters
+    ----------
+    a, b : ndarray, shape (3,) or (N, 3)
+        Poses ``(x, y, theta)``.
+
+    Returns
+    -------
+    ndarray, shape broadcast of a and b
+    """
+    a = np.asarray(a, dtype=float)
+    b = np.asarray(b, dtype=float)
+    c, s = np.cos(a[..., 2]), np.sin(a[..., 2])
+    x = a[..., 0] + c * b[..., 0] - s * b[..., 1]
+    y = a[..., 1] + s * b[..., 0] + c * b[..., 1]
+    t = wrap_angle(a[..., 2] + b[..., 2])
+    return np.stack([x, y, t], axis=-1)
+
+
+def inverse(a: np.ndarray) -> np.ndarray:
+    """Pose inverse ``⊖a``, so that ``compose(a, inverse(a))`` is the identity.
+
+    Parameters
+    ----------
+    a : ndarray, shape (3,) or (N, 3)
+
+    Returns
+    -------
+    ndarray, same shape as ``a``
+    """
+    a = np.asarray(a, dtype=float)
+    c, s = np.cos(a[..., 2]), np.sin(a[..., 2])
+    x = -c * a[..., 0] - s * a[..., 1]
+    y = s * a[..., 0] - c * a[..., 1]
+    return np.stack([x, y, wrap_angle(-a[..., 2])], axis=-1)
+
+
+def between(a: np.ndarray, b: np.ndarray) -> np.ndarray:
+    """Relative motion from ``a`` to ``b``: ``inverse(a) ⊕ b``.
+
+    Parameters
+    ----------
+    a, b : ndarray, shape (3,) or (N, 3)
+
+    Returns
+    -------
+    ndarray
+        Increment ``u`` with ``compose(a, u) == b``.
+    """
+    return compose(inverse(a), b)
+
+
+def chain(start: np.ndarray, increments: np.ndarray) -> np.ndarray:
+    """Chain ``N`` increments from a start pose into ``N + 1`` absolute poses.
+
+    Sequential by nature; the loop runs over numpy rows, fast enough for 10^5 steps.
+
+    Parameters
+    ----------
+    start : ndarray, shape (3,)
+        Pose of step 0.
+    increments : ndarray, shape (N, 3)
+        ``increments[k]`` is the motion from step ``k`` to ``k + 1`` in the frame of step ``k``.
+
+    Returns
+    -------
+    ndarray, shape (N + 1, 3)
+    """
+    increments = np.asarray(increments, dtype=float).reshape(-1, 3)
+    poses = np.empty((len(increments) + 1, 3))
+    poses[0] = start
+    # Heading is a cumulative sum; positions follow by rotating each step into the world.
+    theta = np.concatenate([[start[2]], start[2] + np.cumsum(increments[:, 2])])
+    c, s = np.cos(theta[:-1]), np.sin(theta[:-1])
+    dx = c * increments[:, 0] - s * increments[:, 1]
+    dy = s * increments[:, 0] + c * increments[:, 1]
+    poses[1:, 0] = start[0] + np.cumsum(dx)
+    poses[1:, 1] = start[1] + np.cumsum(dy)
+    poses[:, 2] = wrap_angle(theta)
+    return poses
+
+
+def to_matrix(a: np.ndarray) -> np.ndarray:
+    """Homogeneous 3x3 matrices of poses.
+
+    Parameters
+    ----------
+    a : ndarray, shape (3,) or (N, 3)
+
+    Returns
+    -------
+    ndarray, shape (3, 3) or (N, 3, 3)
+    """
+    a = np.asarray(a, dtype=float)
+    c, s = np.cos(a[..., 2]), np.sin(a[..., 2])
+    m = np.zeros(a.shape[:-1] + (3, 3))
+    m[..., 0, 0], m[..., 0, 1], m[..., 0, 2] = c, -s, a[..., 0]
+    m[..., 1, 0], m[..., 1, 1], m[..., 1, 2] = s, c, a[..., 1]
+    m[..., 2, 2] = 1.0
+    return m
+
+
+def transform_points(pose: np.ndarray, points: np.ndarray) -> np.ndarray:
+    """Map points from the frame of ``pose`` into the world frame.
+
+    Parameters
+    ----------
+    pose : ndarray, shape (3,)
+    points : ndarray, shape (M, 2)
+
+    Returns
+    -------
+    ndarray, shape (M, 2)
+    """
+    c, s = np.cos(pose[2]), np.sin(pose[2])
+    pts = np.asarray(points, dtype=float)
+    return np.stack(
+        [pose[0] + c * pts[:, 0] - s * pts[:, 1], pose[1] + s * pts[:, 0] + c * pts[:, 1]], axis=-1
+    )
