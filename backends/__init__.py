@@ -1,0 +1,7 @@
+"""Built-in SLAM backends. Importing this package registers them all.
+
+The package is announced to :mod:`toolkit.registry` through the ``slamkit.backends`` entry
+point in ``pyproject.toml``, the same way an external package adds its own backends.
+"""
+
+from backends import odometry  # noqa: F401  (registers "odometry")

@@ -1,0 +1,288 @@
+"""Comparison tables (Markdown, CSV, LaTeX, JSON) from the rows of a benchmark run.
+
+A *row* is one run of one backend on one dataset with one seed::
+
+    {"dataset": str, "backend": str, "seed": int,
+     "status": "ok" | "failed" | "not_applicable",
+     "metrics": {name: float}, "wall_s": float | None, "peak_rss_mb": float | None,
+     "error": str | None}
+
+:func:`summarize` groups rows by ``(dataset, backend)`` in order of first appearance and
+reduces the ok runs of each group to a mean and a sample standard deviation (``ddof=1``) per
+metric. **With a single ok run the standard deviation is NaN** (undefined, not zero); the
+Markdown and LaTeX tables then show the mean alone, CSV leaves the cell empty and JSON gives
+``null``. A metric an ok run does not report is left out of that run's mean; a NaN a run does
+report propagates. Failed and not-applicable runs are counted, never averaged.
+"""
+
+from __future__ import annotations
+
+import csv
+import io
+import math
+from dataclasses import dataclass, field
+from typing import Any, Iterable
+
+import numpy as np
+
+from evaluation.align import EvaluationError
+
+STATUSES = ("ok", "failed", "not_applicable")
+RESOURCE_KEYS = ("wall_s", "peak_rss_mb")
+LEAD_METRIC = "ate_rmse"
+_MAX_REASON = 80
+
+
+@dataclass(frozen=True)
+class SummaryRow:
+    """Aggregate of the runs of one backend on one dataset.
+
+    Attributes
+    ----------
+    dataset, backend : str
+    n_runs : int
+        Ok runs (those averaged).
+    n_failed, n_not_applicable : int
+    reason : str or None
+        The not-applicable reason if any run was not applicable, else the first failed run's
+        error, else None.
+    mean, std : dict of str to float
+        Per metric name (the run metrics, then ``wall_s`` and ``peak_rss_mb`` in seconds and
+        MiB): mean and sample std (``ddof=1``, NaN for one run) over the ok runs reporting it.
+    """
+
+    dataset: str
+    backend: str
+    n_runs: int
+    n_failed: int
+    n_not_applicable: int
+    reason: str | None
+    mean: dict[str, float] = field(default_factory=dict)
+    std: dict[str, float] = field(default_factory=dict)
+
+
+def _check_row(row: dict[str, Any]) -> None:
+    if row.get("status") not in STATUSES:
+        raise EvaluationError(f"row status must be one of {STATUSES}, got {row.get('status')!r}")
+    for key in ("dataset", "backend"):
+        if key not in row:
+            raise EvaluationError(f"row lacks {key!r}: {row}")
+
+
+def _values(ok: list[dict[str, Any]], key: str) -> list[float]:
+    if key in RESOURCE_KEYS:
+        raw = [r.get(key) for r in ok]
+    else:
+        raw = [(r.get("metrics") or {}).get(key) for r in ok]
+    return [float(v) for v in raw if v is not None]
+
+
+def _summarize_group(dataset: str, backend: str, group: list[dict[str, Any]]) -> SummaryRow:
+    ok = [r for r in group if r["status"] == "ok"]
+    failed = [r for r in group if r["status"] == "failed"]
+    not_applicable = [r for r in group if r["status"] == "not_applicable"]
+    if not_applicable:
+        reason = not_applicable[0].get("error") or "not applicable"
+    else:
+        reason = next((r.get("error") for r in failed if r.get("error")), None)
+    keys = list(dict.fromkeys(k for r in ok for k in (r.get("metrics") or {})))
+    mean: dict[str, float] = {}
+    std: dict[str, float] = {}
+    for key in keys + list(RESOURCE_KEYS):
+        values = _values(ok, key)
+        if values:
+            mean[key] = float(np.mean(values))
+            std[key] = float(np.std(values, ddof=1)) if len(values) > 1 else math.nan
+    return SummaryRow(
+        dataset, backend, len(ok), len(failed), len(not_applicable), reason, mean, std
+    )
+
+
+def summarize(rows: Iterable[dict[str, Any]]) -> list[SummaryRow]:
+    """Group run rows by ``(dataset, backend)`` and aggregate each group.
+
+    Parameters
+    ----------
+    rows : iterable of dict
+        Run rows as described in the module docstring.
+
+    Returns
+    -------
+    list of SummaryRow
+        One per ``(dataset, backend)``, in order of first appearance.
+    """
+    groups: dict[tuple[str, str], list[dict[str, Any]]] = {}
+    for row in rows:
+        _check_row(row)
+        groups.setdefault((row["dataset"], row["backend"]), []).append(row)
+    return [_summarize_group(ds, be, group) for (ds, be), group in groups.items()]
+
+
+def metric_keys(summary: list[SummaryRow]) -> list[str]:
+    """All metric names in the summary, first appearance order, resources last."""
+    keys = dict.fromkeys(k for s in summary for k in s.mean if k not in RESOURCE_KEYS)
+    return list(keys) + [k for k in RESOURCE_KEYS if any(k in s.mean for s in summary)]
+
+
+def _short_reason(reason: str | None) -> str:
+    """First line of a reason, cut to a table cell's width."""
+    lines = (reason or "").strip().splitlines()
+    text = lines[0] if lines else "unknown"
+    return text if len(text) <= _MAX_REASON else text[: _MAX_REASON - 1] + "…"
+
+
+def _cells(row: SummaryRow, metrics: list[str], precision: int, pm: str) -> list[str]:
+    """Metric cells of one row; a row with no ok run says why in its first cell."""
+    if row.n_runs == 0:
+        why = f"failed ({row.n_failed})" if row.n_failed else f"n/a: {_short_reason(row.reason)}"
+        return ([why] + ["—"] * (len(metrics) - 1)) if metrics else []
+    cells = []
+    for key in metrics:
+        if key not in row.mean:
+            cells.append("—")
+            continue
+        mean, std = row.mean[key], row.std[key]
+        text = f"{mean:.{precision}f}"
+        cells.append(text if math.isnan(std) else f"{text}{pm}{std:.{precision}f}")
+    return cells
+
+
+def _runs_cell(row: SummaryRow) -> str:
+    """Ok runs, with the failed ones noted where some runs did succeed."""
+    if row.n_failed and row.n_runs:
+        return f"{row.n_runs} ({row.n_failed} failed)"
+    return str(row.n_runs)
+
+
+def _row_cells(row: SummaryRow, metrics: list[str], precision: int) -> list[str]:
+    return [row.dataset, row.backend, _runs_cell(row)] + _cells(row, metrics, precision, " ± ")
+
+
+def to_markdown(
+    summary: list[SummaryRow], metrics: list[str] | None = None, *, precision: int = 3
+) -> str:
+    """A GitHub-flavoured Markdown table, cells ``"mean ± std"``.
+
+    Parameters
+    ----------
+    summary : list of SummaryRow
+    metrics : list of str, optional
+        Columns to show, in order; default every metric, then ``wall_s``, ``peak_rss_mb``.
+    precision : int
+        Decimals of every number.
+
+    Returns
+    -------
+    str
+        The table, one line per row, ending in a newline. A group without ok runs shows
+        ``"failed (k)"`` or ``"n/a: <reason>"`` in its first metric cell.
+    """
+    metrics = metric_keys(summary) if metrics is None else list(metrics)
+    header = ["dataset", "backend", "runs"] + metrics
+    rule = ["---"] * 2 + ["---:"] * (len(header) - 2)
+    lines = ["| " + " | ".join(header) + " |", "|" + "|".join(rule) + "|"]
+    for row in summary:
+        cells = _row_cells(row, metrics, precision)
+        lines.append("| " + " | ".join(c.replace("|", "\\|") for c in cells) + " |")
+    return "\n".join(lines) + "\n"
+
+
+def csv_columns(summary: list[SummaryRow]) -> list[str]:
+    """Column names of :func:`to_csv` and keys of :func:`to_json`, in order."""
+    others = [k for k in metric_keys(summary) if k not in (LEAD_METRIC, *RESOURCE_KEYS)]
+    lead = ["dataset", "backend", "n_runs", "ate_rmse_mean", "ate_rmse_std", "wall_s_mean"]
+    lead += ["peak_rss_mb_mean", "n_failed", "n_not_applicable"]
+    pairs = [f"{k}_{stat}" for k in others for stat in ("mean", "std")]
+    return lead + pairs + ["wall_s_std", "peak_rss_mb_std", "reason"]
+
+
+def _records(summary: list[SummaryRow]) -> list[dict[str, Any]]:
+    """Flat records in :func:`csv_columns` order; missing values as NaN."""
+    columns = csv_columns(summary)
+    records = []
+    for row in summary:
+        rec: dict[str, Any] = {}
+        for col in columns:
+            if col in ("dataset", "backend", "n_runs", "n_failed", "n_not_applicable", "reason"):
+                rec[col] = getattr(row, col)
+            else:
+                key, stat = col.rsplit("_", 1)
+                rec[col] = (row.mean if stat == "mean" else row.std).get(key, math.nan)
+        records.append(rec)
+    return records
+
+
+def _csv_value(value: Any) -> Any:
+    if value is None or (isinstance(value, float) and math.isnan(value)):
+        return ""
+    return repr(value) if isinstance(value, float) else value
+
+
+def to_csv(summary: list[SummaryRow]) -> str:
+    """CSV with columns ``dataset, backend, n_runs, ate_rmse_mean, ate_rmse_std, wall_s_mean,
+    peak_rss_mb_mean, n_failed, n_not_applicable``, then ``<metric>_mean, <metric>_std`` of
+    every other metric, ``wall_s_std, peak_rss_mb_std, reason``.
+
+    Floats are written at full precision; missing values and single-run stds are empty.
+    """
+    columns = csv_columns(summary)
+    buf = io.StringIO()
+    writer = csv.writer(buf, lineterminator="\n")
+    writer.writerow(columns)
+    for rec in _records(summary):
+        writer.writerow([_csv_value(rec.get(c)) for c in columns])
+    return buf.getvalue()
+
+
+_LATEX_SPECIAL = {
+    "\\": r"\textbackslash{}",
+    "&": r"\&",
+    "%": r"\%",
+    "$": r"\$",
+    "#": r"\#",
+    "_": r"\_",
+    "{": r"\{",
+    "}": r"\}",
+    "~": r"\textasciitilde{}",
+    "^": r"\textasciicircum{}",
+    "|": r"\textbar{}",
+    "<": r"\textless{}",
+    ">": r"\textgreater{}",
+    "—": "---",
+    "…": r"\ldots{}",
+}
+
+
+def latex_escape(text: str) -> str:
+    """Escape LaTeX special characters (``_`` becomes ``\\_``, ...)."""
+    return "".join(_LATEX_SPECIAL.get(ch, ch) for ch in text)
+
+
+def to_latex(
+    summary: list[SummaryRow], metrics: list[str] | None = None, *, precision: int = 3
+) -> str:
+    """A booktabs ``tabular`` (``\\toprule``, ``\\midrule``, ``\\bottomrule``), cells
+    ``mean $\\pm$ std``; same columns and conventions as :func:`to_markdown`.
+    """
+    metrics = metric_keys(summary) if metrics is None else list(metrics)
+    header = ["dataset", "backend", "runs"] + metrics
+    lines = [
+        r"\begin{tabular}{ll" + "r" * (len(header) - 2) + "}",
+        r"\toprule",
+        " & ".join(latex_escape(h) for h in header) + r" \\",
+        r"\midrule",
+    ]
+    for row in summary:
+        cells = _row_cells(row, metrics, precision)
+        escaped = [latex_escape(c).replace(" ± ", r" $\pm$ ") for c in cells]
+        lines.append(" & ".join(escaped) + r" \\")
+    lines += [r"\bottomrule", r"\end{tabular}"]
+    return "\n".join(lines) + "\n"
+
+
+def to_json(summary: list[SummaryRow]) -> list[dict[str, Any]]:
+    """JSON-ready records with the CSV's keys; NaN (missing, single-run std) becomes None."""
+    return [
+        {k: (None if isinstance(v, float) and math.isnan(v) else v) for k, v in rec.items()}
+        for rec in _records(summary)
+    ]

@@ -1,0 +1,69 @@
+"""The runner in-process (workers: 0): plan, execute, store, skip, recover, not-applicable."""
+
+import json
+import sqlite3
+
+from helpers import write_experiment
+
+from toolkit.config.loading import load_experiment
+from toolkit.datapath import resolve_data_path
+from toolkit.runner.store import ResultStore
+from toolkit.runner.sweep import run_experiment
+
+EXPERIMENT = """
+name: tiny
+seeds: [0, 1]
+workers: 0
+datasets:
+  - {name: sim, source: simulated, world: office-loop, seed: 3}
+  - w100
+backends: [odometry]
+"""
+
+
+def _run(tmp_path, overrides=()):
+    exp = load_experiment(write_experiment(tmp_path, EXPERIMENT), list(overrides))
+    return run_experiment(exp, resolve_data_path(), show_progress=False)
+
+
+def test_sweep_stores_rows_and_run_folders(tmp_path):
+    result = _run(tmp_path)
+    assert result.planned == 4 and result.executed == 4 and not result.failed
+    rows = ResultStore(result.output, create=False).rows()
+    by = {(r["dataset"], r["seed"]): r for r in rows}
+    ok = by[("sim", 0)]
+    assert ok["status"] == "ok" and ok["metrics"]["ate_rmse"] > 0.05 and ok["wall_s"] > 0
+    # dead reckoning does not use the seed: both seeds give the same numbers
+    assert by[("sim", 1)]["metrics"] == ok["metrics"]
+    na = by[("w100", 0)]
+    assert na["status"] == "not_applicable" and "pose graph" in na["error"]
+    run_dir = result.output / "runs" / "sim" / "odometry"
+    folder = next(run_dir.iterdir())
+    for name in ("config.yaml", "manifest.json", "metrics.json", "trajectory.tum", "row.json",
+                 "reference.tum"):
+        assert (folder / name).is_file(), name
+    manifest = json.loads((folder / "manifest.json").read_text())
+    assert manifest["cpu_count"] >= 1 and manifest["packages"]["numpy"]
+
+
+def test_rerun_skips_finished_and_recovers_orphans(tmp_path):
+    first = _run(tmp_path)
+    again = _run(tmp_path)
+    assert again.executed == 0 and again.skipped == 4
+    # A run whose folder was written but whose row never reached the database is re-ingested.
+    db = sqlite3.connect(first.output / "results.sqlite")
+    db.execute("DELETE FROM runs WHERE dataset = 'sim' AND seed = 1")
+    db.commit()
+    third = _run(tmp_path)
+    assert third.recovered == 1 and third.executed == 0
+    count = db.execute("SELECT COUNT(*) FROM runs").fetchone()[0]
+    assert count == 4
+
+
+def test_changed_params_make_new_rows_and_table_uses_latest(tmp_path):
+    _run(tmp_path)
+    result = _run(tmp_path, ["backends[0].params.start_at_initial_pose=false"])
+    assert result.executed == 4
+    store = ResultStore(result.output, create=False)
+    assert len(store.rows(latest_only=False)) == 8
+    assert len(store.rows()) == 4

@@ -1,0 +1,173 @@
+"""The ``slamkit`` command: subcommands over library functions, one error handler on top."""
+
+from __future__ import annotations
+
+import logging
+import sys
+from pathlib import Path
+from typing import Optional
+
+import click
+import typer
+
+from toolkit import __version__
+from toolkit.cli.output import Format, render_mapping, render_records
+from toolkit.datapath import resolve_data_path
+from toolkit.errors import SlamkitError
+
+app = typer.Typer(
+    help="slamkit: run 2D SLAM backends on the same logs and compare them.",
+    no_args_is_help=True,
+    add_completion=False,
+    pretty_exceptions_enable=False,
+)
+
+FORMAT_HELP = "Output format: table (human), json, csv, md, latex."
+DATA_PATH_HELP = "Folder holding the real logs (default: $SLAMKIT_DATA or ../shared/data)."
+
+
+def _version(value: bool) -> None:
+    if value:
+        typer.echo(f"slamkit {__version__}")
+        raise typer.Exit()
+
+
+@app.callback()
+def _root(
+    version: bool = typer.Option(False, "--version", callback=_version, is_eager=True,
+                                 help="Show the version and exit."),
+    verbose: bool = typer.Option(False, "--verbose", "-v", help="Log debug messages."),
+) -> None:
+    logging.basicConfig(level=logging.DEBUG if verbose else logging.INFO,
+                        format="slamkit: %(levelname)s: %(message)s", stream=sys.stderr)
+
+
+@app.command()
+def run(
+    experiment: Path = typer.Argument(..., help="Experiment YAML file."),
+    set_: list[str] = typer.Option([], "--set", help="Override a field: path=value (repeatable)."),
+    data_path: Optional[Path] = typer.Option(None, "--data-path", help=DATA_PATH_HELP),
+    workers: Optional[int] = typer.Option(None, "--workers", "-j", help="Worker processes."),
+    fmt: Format = typer.Option(Format.table, "--format", help=FORMAT_HELP),
+    progress: bool = typer.Option(True, "--progress/--no-progress", help="Show a progress bar."),
+) -> None:
+    """Run an experiment and print its comparison table."""
+    from toolkit.config.loading import load_experiment
+    from toolkit.runner.sweep import run_experiment
+
+    exp = load_experiment(experiment, set_)
+    result = run_experiment(exp, resolve_data_path(data_path), workers, show_progress=progress)
+    logging.getLogger("slamkit").info(
+        "%d runs planned, %d executed, %d already finished, %d recovered, %d failed; results in %s",
+        result.planned, result.executed, result.skipped, result.recovered, len(result.failed),
+        result.output)
+    _print_table(result.output, fmt, exp.name)
+    for row in result.failed:
+        typer.echo(f"error: run {row['dataset']} / {row['backend']} / seed {row['seed']} failed: "
+                   f"{row['error']}", err=True)
+    if result.failed:
+        raise typer.Exit(1)
+
+
+@app.command()
+def table(
+    results: Path = typer.Argument(..., help="Results folder (or its results.sqlite)."),
+    experiment: Optional[str] = typer.Option(None, "--experiment", help="Only this experiment."),
+    fmt: Format = typer.Option(Format.md, "--format", help=FORMAT_HELP),
+) -> None:
+    """Print the comparison table of a results folder: mean ± std over seeds."""
+    _print_table(results, fmt, experiment)
+
+
+def _print_table(results: Path, fmt: Format, experiment: str | None) -> None:
+    from evaluation import tables
+    from toolkit.runner.store import ResultStore
+
+    store = ResultStore(results, create=False)
+    try:
+        summary = tables.summarize(store.rows(experiment))
+    finally:
+        store.close()
+    if fmt is Format.json:
+        typer.echo(render_mapping({"rows": tables.to_json(summary)}, fmt))
+    elif fmt is Format.csv:
+        typer.echo(tables.to_csv(summary).rstrip("\n"))
+    elif fmt is Format.latex:
+        typer.echo(tables.to_latex(summary))
+    else:
+        typer.echo(tables.to_markdown(summary))
+
+
+@app.command()
+def evaluate(
+    reference: Path = typer.Argument(..., help="Reference trajectory (TUM)."),
+    estimate: Path = typer.Argument(..., help="Estimated trajectory (TUM)."),
+    align: str = typer.Option("se2", "--align", help="se2, sim2 or none."),
+    rpe_delta: float = typer.Option(1.0, "--rpe-delta", help="RPE pair spacing."),
+    rpe_unit: str = typer.Option("m", "--rpe-unit", help="RPE spacing unit: frames or m."),
+    max_diff: float = typer.Option(0.01, "--max-diff", help="Max stamp difference (s)."),
+    fmt: Format = typer.Option(Format.table, "--format", help=FORMAT_HELP),
+) -> None:
+    """ATE and RPE of one trajectory file against another (stamps associated)."""
+    from toolkit.cli.commands import evaluate_files
+
+    typer.echo(render_mapping(evaluate_files(reference, estimate, align, rpe_delta, rpe_unit,
+                                             max_diff), fmt))
+
+
+@app.command()
+def bench(
+    name: str = typer.Argument(..., help="Benchmark name (see `slamkit bench --list`)."),
+    fmt: Format = typer.Option(Format.table, "--format", help=FORMAT_HELP),
+) -> None:
+    """Run a named benchmark and print its absolute figures (and ratio to a reference)."""
+    from toolkit.runner.benchmarks import get_benchmark
+
+    typer.echo(render_mapping({"benchmark": name, **get_benchmark(name).run()}, fmt))
+
+
+@app.command()
+def backends(fmt: Format = typer.Option(Format.table, "--format", help=FORMAT_HELP)) -> None:
+    """List the registered backends and what each needs."""
+    from toolkit.cli.commands import backend_records
+
+    typer.echo(render_records(backend_records(), fmt, ["name", "needs", "kind", "description"]))
+
+
+@app.command()
+def datasets(
+    data_path: Optional[Path] = typer.Option(None, "--data-path", help=DATA_PATH_HELP),
+    fmt: Format = typer.Option(Format.table, "--format", help=FORMAT_HELP),
+) -> None:
+    """List the registered datasets and simulator worlds, and whether each is available."""
+    from toolkit.cli.commands import dataset_records
+
+    records = dataset_records(resolve_data_path(data_path))
+    typer.echo(render_records(records, fmt, ["name", "source", "available", "description"]))
+
+
+def main() -> None:
+    """Console entry point: a :class:`SlamkitError` becomes one line and exit code 1."""
+    try:
+        code = app(standalone_mode=False)
+    except SlamkitError as exc:
+        for line in str(exc).splitlines():
+            typer.echo(f"error: {line}", err=True)
+        sys.exit(1)
+    except (FileNotFoundError, PermissionError, IsADirectoryError) as exc:
+        typer.echo(f"error: {exc.filename}: {exc.strerror}", err=True)
+        sys.exit(1)
+    except click.exceptions.Exit as exc:
+        sys.exit(exc.exit_code)
+    except click.exceptions.Abort:
+        typer.echo("aborted", err=True)
+        sys.exit(130)
+    except click.ClickException as exc:
+        exc.show()
+        sys.exit(exc.exit_code)
+    if isinstance(code, int) and code:
+        sys.exit(code)
+
+
+if __name__ == "__main__":
+    main()

@@ -1,0 +1,1 @@
+"""Configuration: experiment files, validation with field paths, ``--set`` overrides."""

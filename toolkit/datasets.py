@@ -1,0 +1,150 @@
+"""The dataset registry (``data/datasets.yaml``) and turning a dataset spec into data.
+
+A registered dataset has a spec (what an experiment file may write inline) plus provenance:
+description, origin and citation. Real logs are found under the data path
+(:mod:`toolkit.datapath`); gtsam's files inside the installed gtsam wheel.
+"""
+
+from __future__ import annotations
+
+import hashlib
+from dataclasses import dataclass
+from functools import lru_cache
+from pathlib import Path
+from typing import Any
+
+import yaml
+
+from toolkit.config.experiment import CarmenDataset, GtsamDataset, SimulatedDataset
+from toolkit.datapath import PROJECT_DATA
+from toolkit.errors import ConfigError, DatasetNotFoundError
+from toolkit.optional import require
+from toolkit.types import Log, PoseGraph
+
+REGISTRY_FILE = PROJECT_DATA / "datasets.yaml"
+
+_POSE_GRAPH_SUFFIXES = (".graph", ".g2o")
+
+
+@dataclass(frozen=True)
+class RegisteredDataset:
+    """One entry of ``data/datasets.yaml``."""
+
+    name: str
+    spec: dict[str, Any]
+    description: str = ""
+    origin: str = ""
+    citation: str = ""
+
+
+@lru_cache(maxsize=1)
+def registered_datasets() -> dict[str, RegisteredDataset]:
+    """All datasets named in ``data/datasets.yaml``, in file order."""
+    raw = yaml.safe_load(REGISTRY_FILE.read_text()) or {}
+    out = {}
+    for name, entry in raw.items():
+        if not isinstance(entry, dict) or "spec" not in entry:
+            raise ConfigError(f"{REGISTRY_FILE}: dataset {name!r} needs a 'spec' mapping")
+        out[name] = RegisteredDataset(
+            name=name,
+            spec={"name": name, **entry["spec"]},
+            description=entry.get("description", ""),
+            origin=entry.get("origin", ""),
+            citation=entry.get("citation", ""),
+        )
+    return out
+
+
+def carmen_file(spec: CarmenDataset, data_path: Path) -> Path:
+    """Where a CARMEN dataset's file is: absolute, or relative to the data path."""
+    path = Path(spec.path).expanduser()
+    return path if path.is_absolute() else data_path / path
+
+
+def gtsam_file(spec: GtsamDataset) -> Path:
+    """Path of a file in the installed gtsam wheel's ``Data`` folder."""
+    gtsam = require("gtsam")
+    try:
+        return Path(gtsam.findExampleDataFile(spec.file))
+    except (RuntimeError, IndexError) as exc:
+        raise DatasetNotFoundError(
+            f"dataset {spec.name!r}: {spec.file!r} is not among gtsam's example data files"
+        ) from exc
+
+
+def is_available(spec, data_path: Path) -> bool:
+    """Whether the data of ``spec`` can be loaded here (simulated data always can)."""
+    if isinstance(spec, CarmenDataset):
+        return carmen_file(spec, data_path).is_file()
+    if isinstance(spec, GtsamDataset):
+        try:
+            return gtsam_file(spec).is_file()
+        except Exception:
+            return False
+    return True
+
+
+def load_dataset(spec, data_path: Path) -> Log | PoseGraph:
+    """Load the log (or pose graph) a dataset spec names.
+
+    Parameters
+    ----------
+    spec : CarmenDataset, SimulatedDataset or GtsamDataset
+    data_path : pathlib.Path
+        Root for relative CARMEN paths.
+    """
+    if isinstance(spec, SimulatedDataset):
+        from toolkit.sim import SimulationConfig, simulate
+
+        return simulate(spec.world, spec.seed, SimulationConfig(**spec.params), name=spec.name)
+    if isinstance(spec, CarmenDataset):
+        return _load_carmen(spec, data_path)
+    if isinstance(spec, GtsamDataset):
+        return _load_gtsam(spec)
+    raise TypeError(f"unknown dataset spec {type(spec).__name__}")
+
+
+def _load_carmen(spec: CarmenDataset, data_path: Path) -> Log:
+    from toolkit.io import read_carmen
+
+    path = carmen_file(spec, data_path)
+    if not path.is_file():
+        raise DatasetNotFoundError(
+            f"dataset {spec.name!r}: file not found: {path} "
+            "(set SLAMKIT_DATA or pass --data-path to the folder holding it)"
+        )
+    if spec.sha256 and sha256_of(path) != spec.sha256:
+        raise DatasetNotFoundError(
+            f"dataset {spec.name!r}: {path} has sha256 {sha256_of(path)}, expected {spec.sha256}"
+        )
+    log = read_carmen(path)
+    log.metadata.name = spec.name
+    return log
+
+
+def _load_gtsam(spec: GtsamDataset) -> Log | PoseGraph:
+    from toolkit.io import read_pose_graph, read_victoria_park
+
+    path = gtsam_file(spec)
+    if path.name.startswith("victoria_park"):
+        log = read_victoria_park(path)
+        log.metadata.name = spec.name
+        return log
+    if path.suffix in _POSE_GRAPH_SUFFIXES or path.name.startswith("noisyToyGraph"):
+        graph = read_pose_graph(path)
+        graph.name = spec.name
+        return graph
+    raise DatasetNotFoundError(
+        f"dataset {spec.name!r}: gtsam file {spec.file!r} has no reader yet "
+        "(supported: victoria_park.txt, *.graph, *.g2o, noisyToyGraph.txt)"
+    )
+
+
+@lru_cache(maxsize=64)
+def sha256_of(path: Path) -> str:
+    """Hex sha256 of a file."""
+    digest = hashlib.sha256()
+    with open(path, "rb") as fh:
+        for chunk in iter(lambda: fh.read(1 << 20), b""):
+            digest.update(chunk)
+    return digest.hexdigest()

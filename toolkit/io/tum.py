@@ -1,0 +1,75 @@
+"""TUM trajectory files: one pose per line, ``stamp x y z qx qy qz qw``.
+
+slamkit writes planar poses (``z = 0``, a rotation about z by the yaw); the reader takes the
+yaw of any rotation (the z-y-x Euler yaw), so 3D rotations are projected to the plane. The
+written files are what evo's ``read_tum_trajectory_file`` reads.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+
+from toolkit.errors import LogFormatError
+from toolkit.io._text import PathLike, expect_count, float_rows, no_records, read_lines, records
+from toolkit.types import Trajectory
+
+#: Fields per TUM line.
+TUM_FIELDS = 8
+
+
+def read_tum(path: PathLike) -> Trajectory:
+    """Read a TUM trajectory file as a planar trajectory.
+
+    Parameters
+    ----------
+    path : path-like
+        Text file (plain or gzip); ``#`` lines and blank lines are skipped.
+
+    Returns
+    -------
+    Trajectory
+        Stamps in seconds, poses ``(x, y, yaw)``; ``z`` is dropped.
+
+    Raises
+    ------
+    LogFormatError
+        Naming the line with a wrong field count, a non-numeric or non-finite value or a
+        zero quaternion; or the file if it holds no pose.
+    """
+    rows, lines = [], []
+    for line, tokens in records(read_lines(path)):
+        expect_count(tokens, TUM_FIELDS, path, line, "TUM pose")
+        rows.append(tokens)
+        lines.append(line)
+    if not rows:
+        raise no_records(path, "TUM poses")
+    values = float_rows(rows, lines, path, "TUM", finite=True)
+    norm = np.linalg.norm(values[:, 4:8], axis=1)
+    if np.any(norm < 1e-12):
+        raise LogFormatError(str(path), lines[int(np.argmax(norm < 1e-12))], "zero quaternion")
+    qx, qy, qz, qw = (values[:, 4:8] / norm[:, None]).T
+    yaw = np.arctan2(2.0 * (qw * qz + qx * qy), 1.0 - 2.0 * (qy**2 + qz**2))
+    poses = np.column_stack([values[:, 1], values[:, 2], yaw])
+    return Trajectory(values[:, 0], poses)
+
+
+def write_tum(path: PathLike, trajectory: Trajectory) -> None:
+    """Write a trajectory as a TUM file (``z = 0``, quaternion of a rotation about z).
+
+    Parameters
+    ----------
+    path : path-like
+        Output file; overwritten.
+    trajectory : Trajectory
+        Stamps (s) and poses (m, rad).
+    """
+    half = trajectory.poses[:, 2] / 2.0
+    zeros = np.zeros(len(trajectory))
+    table = np.column_stack(
+        [trajectory.stamps, trajectory.poses[:, 0], trajectory.poses[:, 1], zeros,
+         zeros, zeros, np.sin(half), np.cos(half)]
+    )
+    with open(path, "w", encoding="utf-8") as out:
+        out.write("# timestamp x y z qx qy qz qw\n")
+        for row in table:
+            out.write(f"{row[0]:.9f} " + " ".join(f"{v:.12g}" for v in row[1:]) + "\n")

@@ -1,0 +1,134 @@
+"""Execute one run: load → check → run backend → time → evaluate → store its folder.
+
+Called inside a worker process (or in-process with ``workers: 0``). Returns the row for the
+result store; the parent process writes the database.
+"""
+
+from __future__ import annotations
+
+import json
+import logging
+import os
+import shutil
+import time
+import traceback
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+import yaml
+
+from evaluation.metrics import evaluate_estimate
+from toolkit.backend import Backend
+from toolkit.datasets import load_dataset
+from toolkit.io import write_tum
+from toolkit.registry import get_backend, make_backend
+from toolkit.runner.manifest import manifest, now_iso
+from toolkit.runner.plan import RunSpec
+from toolkit.types import Log, PoseGraph
+
+log = logging.getLogger(__name__)
+
+ROW_FILE = "row.json"
+
+
+def not_applicable_reason(backend: type[Backend], data: Log | PoseGraph) -> str | None:
+    """Why ``backend`` cannot run on ``data``, or None if it can."""
+    if isinstance(data, PoseGraph):
+        return f"{backend.name} needs a log ({', '.join(sorted(backend.needs))}); this is a pose graph"
+    missing = sorted(n for n in backend.needs if not data.has(n))
+    if missing:
+        return f"{backend.name} needs {', '.join(missing)}; the log has none"
+    return None
+
+
+def execute_run(spec: RunSpec, data_path: Path) -> dict[str, Any]:
+    """Run ``spec`` and write its folder; never raises (a crash becomes a ``failed`` row)."""
+    row = _row(spec, started_at=now_iso())
+    try:
+        data = load_dataset(spec.dataset, data_path)
+        reason = not_applicable_reason(get_backend(spec.backend.name), data)
+        if reason:
+            row.update(status="not_applicable", error=reason)
+        else:
+            _run_backend(spec, data, row)
+    except Exception as exc:  # recorded, never lost: the sweep goes on
+        row.update(status="failed", error=f"{type(exc).__name__}: {exc}")
+        row["traceback"] = traceback.format_exc()
+    row["finished_at"] = now_iso()
+    write_run_dir(spec, row)
+    return row
+
+
+def _run_backend(spec: RunSpec, data: Log, row: dict[str, Any]) -> None:
+    backend = make_backend(spec.backend.name, spec.backend.params)
+    rng = np.random.default_rng(spec.seed)
+    t0 = time.perf_counter()
+    estimate = backend.run(data, rng)
+    row["wall_s"] = time.perf_counter() - t0
+    row["metrics"] = evaluate_estimate(data, estimate, spec.metrics)
+    row["status"] = "ok"
+    row["_estimate"] = estimate
+    row["_reference"] = data.reference
+
+
+def _row(spec: RunSpec, started_at: str) -> dict[str, Any]:
+    experiment, dataset, backend, seed, digest = spec.key
+    return {"experiment": experiment, "dataset": dataset, "backend": backend, "seed": seed,
+            "config_hash": digest, "status": "failed", "metrics": {}, "wall_s": None,
+            "peak_rss_mb": None, "error": None, "run_dir": str(spec.run_dir),
+            "started_at": started_at, "finished_at": None}
+
+
+def write_run_dir(spec: RunSpec, row: dict[str, Any]) -> None:
+    """Write the run folder atomically: build it beside, then rename into place.
+
+    A folder holding a finished (``ok``) run is never replaced.
+    """
+    final = spec.run_dir
+    if read_row(final, status="ok") is not None:
+        return
+    tmp = final.with_name(f".{final.name}.tmp-{os.getpid()}")
+    shutil.rmtree(tmp, ignore_errors=True)
+    tmp.mkdir(parents=True)
+    estimate, reference = row.pop("_estimate", None), row.pop("_reference", None)
+    trace = row.pop("traceback", None)
+    _write_yaml(tmp / "config.yaml", {**spec.resolved_config(), "config_hash": spec.config_hash})
+    _write_json(tmp / "manifest.json", manifest(row["started_at"]))
+    _write_json(tmp / "metrics.json", row["metrics"])
+    if estimate is not None:
+        write_tum(tmp / "trajectory.tum", estimate.trajectory)
+        _write_json(tmp / "diagnostics.json", estimate.diagnostics)
+    if reference is not None:
+        write_tum(tmp / "reference.tum", reference)
+    if trace:
+        (tmp / "error.txt").write_text(trace)
+    _write_json(tmp / ROW_FILE, row)  # last: its presence marks a complete folder
+    if final.exists():
+        shutil.rmtree(final)  # an earlier failed attempt
+    os.replace(tmp, final)
+
+
+def read_row(run_dir: Path, status: str | None = None) -> dict[str, Any] | None:
+    """The row stored in a complete run folder (optionally only if it has ``status``)."""
+    try:
+        row = json.loads((run_dir / ROW_FILE).read_text())
+    except (OSError, ValueError):
+        return None
+    return row if status is None or row.get("status") == status else None
+
+
+def _write_json(path: Path, data: Any) -> None:
+    path.write_text(json.dumps(data, indent=2, sort_keys=True, default=_json_default) + "\n")
+
+
+def _write_yaml(path: Path, data: Any) -> None:
+    path.write_text(yaml.safe_dump(data, sort_keys=False))
+
+
+def _json_default(value: Any) -> Any:
+    if isinstance(value, np.ndarray):
+        return value.tolist()
+    if isinstance(value, np.generic):
+        return value.item()
+    raise TypeError(f"not JSON-serialisable: {type(value).__name__}")
