@@ -38,6 +38,7 @@ def evaluate_estimate(log: Log, estimate: Estimate, config: MetricsConfig) -> di
     if config.ate is not None:
         out.update(ate(log.reference, estimate.trajectory, align=config.ate.align).as_dict())
     if config.rpe is not None:
-        result = rpe(log.reference, estimate.trajectory, delta=config.rpe.delta, unit=config.rpe.unit)
+        result = rpe(log.reference, estimate.trajectory, delta=config.rpe.delta,
+                     unit=config.rpe.unit, pairs_from=config.rpe.pairs_from)
         out.update(result.as_dict())
     return out

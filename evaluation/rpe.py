@@ -7,8 +7,9 @@ numbers equal evo's ``metrics.RPE`` (``translation_part`` and ``rotation_angle_r
 
 * ``unit="frames"``: ``filter_pairs_by_index`` — consecutive pairs ``(0, d), (d, 2d), ...``,
   or with ``all_pairs`` every ``(i, i + d)``.
-* ``unit="m"``: ``filter_pairs_by_path`` on the **estimate's** positions (evo's default,
-  ``pairs_from_reference=False``). Consecutive: walk the path summing step lengths, close a
+* ``unit="m"``: ``filter_pairs_by_path`` on the positions of the trajectory named by
+  ``pairs_from``: the **reference** by default (evo's ``pairs_from_reference=True``), so every
+  backend is scored on the same pairs; ``"estimate"`` gives evo's own default. Consecutive: walk the path summing step lengths, close a
   pair as soon as the running sum reaches ``delta`` and restart the sum from zero (the
   overshoot is dropped). All pairs: for every ``i`` the ``j > i`` whose accumulated path from
   ``i`` is closest to ``delta`` (first on ties), kept only if within ``0.1 * delta`` (evo's
@@ -111,27 +112,19 @@ def step_lengths(xy: np.ndarray) -> np.ndarray:
 
 
 def _consecutive_path_ids(xy: np.ndarray, delta: float) -> np.ndarray:
-    """Pair boundaries of evo's consecutive ``filter_pairs_by_path`` walk, shape (K,)."""
-    steps = step_lengths(xy)
-    if np.all(steps >= delta):  # every step closes a pair on its own
-        return np.arange(len(xy))
-    approx = np.cumsum(steps)  # only to size the exact search window of each pair
+    """Pair boundaries of evo's consecutive ``filter_pairs_by_path`` walk, shape (K,).
+
+    Sequential by nature (the running sum restarts at every boundary, so no cumulative sum
+    reproduces its rounding). The same float additions as evo's loop, over precomputed step
+    lengths: exact, and ~5 ms per 10^5 poses, far faster than a numpy call per pair.
+    """
     ids = [0]
-    i = 0
-    while i < len(steps):
-        base = approx[i - 1] if i > 0 else 0.0
-        end = min(len(steps), int(np.searchsorted(approx, base + delta)) + 4)
-        while True:
-            # Sequential running sum from zero, as evo's ``current_path += step``.
-            local = np.cumsum(steps[i:end])
-            hit = int(np.searchsorted(local, delta, side="left"))
-            if hit < len(local) or end == len(steps):
-                break
-            end = min(len(steps), end + max(16, end - i))
-        if hit == len(local):
-            break
-        i += hit + 1
-        ids.append(i)
+    current = 0.0
+    for k, step in enumerate(step_lengths(xy).tolist(), start=1):
+        current += step
+        if current >= delta:
+            ids.append(k)
+            current = 0.0
     return np.asarray(ids)
 
 
@@ -184,22 +177,22 @@ def pairs_by_path(
 
 
 def select_pairs(
-    estimate: Trajectory, delta: float, unit: str, all_pairs: bool
+    trajectory: Trajectory, delta: float, unit: str, all_pairs: bool
 ) -> tuple[np.ndarray, np.ndarray]:
-    """The RPE pairs evo would use, chosen on the estimate; validates ``delta`` and ``unit``."""
+    """The RPE pairs evo would choose on ``trajectory``; validates ``delta`` and ``unit``."""
     if unit == "frames":
         if delta < 1 or float(delta) != int(delta):
             raise EvaluationError(f"frame delta must be a positive integer, got {delta}")
-        i, j = pairs_by_index(len(estimate), int(delta), all_pairs)
+        i, j = pairs_by_index(len(trajectory), int(delta), all_pairs)
     elif unit == "m":
         if not np.isfinite(delta) or delta < 0:
             raise EvaluationError(f"path delta must be a non-negative distance, got {delta}")
-        i, j = pairs_by_path(estimate.xy, float(delta), REL_DELTA_TOL * delta, all_pairs)
+        i, j = pairs_by_path(trajectory.xy, float(delta), REL_DELTA_TOL * delta, all_pairs)
     else:
         raise EvaluationError(f"unknown delta unit {unit!r}; expected 'frames' or 'm'")
     if len(i) == 0:
         raise EvaluationError(
-            f"delta = {delta} ({unit}) gives no pose pairs among {len(estimate)} poses; "
+            f"delta = {delta} ({unit}) gives no pose pairs among {len(trajectory)} poses; "
             "try a smaller delta"
         )
     return i, j
@@ -232,6 +225,7 @@ def rpe(
     delta: float = 1.0,
     unit: Literal["frames", "m"] = "frames",
     all_pairs: bool = False,
+    pairs_from: Literal["reference", "estimate"] = "reference",
 ) -> RpeResult:
     """Relative pose error of an estimate against a reference (Sturm et al. 2012).
 
@@ -240,10 +234,13 @@ def rpe(
     reference, estimate : Trajectory
         Index-matched, same length.
     delta : float
-        Pair distance: frames (a positive integer) or metres of the estimate's path.
+        Pair distance: frames (a positive integer) or metres of path.
     unit : {"frames", "m"}
     all_pairs : bool
         Use every pair at distance ``delta`` rather than consecutive, non-overlapping ones.
+    pairs_from : {"reference", "estimate"}
+        Whose path picks the metre-spaced pairs. ``"reference"`` (evo's
+        ``pairs_from_reference=True``) scores every backend on the same pairs.
 
     Returns
     -------
@@ -255,7 +252,10 @@ def rpe(
         (a ``ValueError``) for mismatched lengths, a bad ``delta`` or ``unit``, or no pairs.
     """
     check_same_length(reference, estimate)
-    i, j = select_pairs(estimate, delta, unit, all_pairs)
+    if pairs_from not in ("reference", "estimate"):
+        raise EvaluationError(f"pairs_from must be 'reference' or 'estimate', got {pairs_from!r}")
+    chooser = reference if pairs_from == "reference" else estimate
+    i, j = select_pairs(chooser, delta, unit, all_pairs)
     err = rpe_errors(reference, estimate, i, j)
     trans = np.sqrt(err[:, 0] ** 2 + err[:, 1] ** 2)
     rot = err[:, 2]

@@ -2,7 +2,6 @@
 
 from __future__ import annotations
 
-import time
 
 import numpy as np
 import pytest
@@ -230,18 +229,7 @@ def test_as_dict_keys_and_types():
     assert all(isinstance(v, float) for v in out.values())
 
 
-# --- speed ---------------------------------------------------------------------------------
-
-
-def test_ate_is_fast_on_100k_poses():
-    reference, estimate = random_pair(100_000, np.random.default_rng(0))
-    ate(reference, estimate)
-    times = []
-    for _ in range(7):
-        start = time.perf_counter()
-        ate(reference, estimate)
-        times.append(time.perf_counter() - start)
-    assert min(times) < 0.020
+# --- benchmark (speed is measured by `slamkit bench ate`, never by a timed test) ----------
 
 
 def test_bench_ate_reports_both_timings():
@@ -269,6 +257,8 @@ def stamp_pairs(draw):
     t_est = draw(st.floats(-0.2, 0.2)) + np.arange(n_est) * rate_est + rng.normal(0, 0.002, n_est)
     if draw(st.booleans()):
         t_est = np.sort(t_est)
+    if draw(st.booleans()):  # millisecond stamps: exact ties and duplicates
+        t_ref, t_est = np.round(t_ref, 2), np.round(t_est, 2)
     return stamped(t_ref, rng), stamped(t_est, rng)
 
 
@@ -289,6 +279,16 @@ def test_associate_matches_evo(pair, max_diff, offset):
     np.testing.assert_array_equal(est_out.stamps, est_evo.timestamps)
     np.testing.assert_allclose(ref_out.xy, ref_evo.positions_xyz[:, :2], atol=1e-12)
     np.testing.assert_allclose(est_out.xy, est_evo.positions_xyz[:, :2], atol=1e-12)
+
+
+def test_associate_duplicate_stamps_like_evo():
+    rng = np.random.default_rng(4)
+    reference = stamped(np.array([0.0, 0.1, 0.2, 0.3]), rng)
+    estimate = stamped(np.array([0.0, 0.1, 0.1, 0.2, 0.2, 0.3, 0.4]), rng)
+    ref_out, est_out = associate(reference, estimate)
+    ref_evo, est_evo = evo_sync.associate_trajectories(to_evo(reference), to_evo(estimate))
+    np.testing.assert_array_equal(est_out.xy, est_evo.positions_xyz[:, :2])
+    np.testing.assert_array_equal(ref_out.xy, ref_evo.positions_xyz[:, :2])
 
 
 def test_associate_then_ate_with_offset_clock():

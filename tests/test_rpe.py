@@ -27,14 +27,15 @@ def to_evo(traj: Trajectory) -> PoseTrajectory3D:
     return PoseTrajectory3D(xyz, quat, traj.stamps)
 
 
-def evo_rpe(reference, estimate, delta, unit, all_pairs):
+def evo_rpe(reference, estimate, delta, unit, all_pairs, pairs_from="reference"):
     """evo's RPE statistics (translation part, and rotation angle rmse), or None if no pairs."""
     ref, est = to_evo(reference), to_evo(estimate)
     out = {}
     try:
         for relation in ("translation_part", "rotation_angle_rad"):
             metric = evo_metrics.RPE(
-                evo_metrics.PoseRelation[relation], delta, UNITS[unit], all_pairs=all_pairs
+                evo_metrics.PoseRelation[relation], delta, UNITS[unit], all_pairs=all_pairs,
+                pairs_from_reference=pairs_from == "reference",
             )
             metric.process_data((ref, est))
             out[relation] = metric.get_all_statistics()
@@ -45,12 +46,17 @@ def evo_rpe(reference, estimate, delta, unit, all_pairs):
 
 
 def assert_matches_evo(reference, estimate, delta, unit, all_pairs):
-    theirs = evo_rpe(reference, estimate, delta, unit, all_pairs)
+    for pairs_from in ("reference", "estimate"):
+        _assert_matches_evo(reference, estimate, delta, unit, all_pairs, pairs_from)
+
+
+def _assert_matches_evo(reference, estimate, delta, unit, all_pairs, pairs_from):
+    theirs = evo_rpe(reference, estimate, delta, unit, all_pairs, pairs_from)
     if theirs is None:
         with pytest.raises(ValueError, match="no pose pairs"):
-            rpe(reference, estimate, delta, unit, all_pairs)
+            rpe(reference, estimate, delta, unit, all_pairs, pairs_from)
         return
-    ours = rpe(reference, estimate, delta, unit, all_pairs)
+    ours = rpe(reference, estimate, delta, unit, all_pairs, pairs_from)
     assert ours.n_pairs == theirs["n"]
     trans = theirs["translation_part"]
     assert ours.trans_rmse == pytest.approx(trans["rmse"], abs=TOL)
@@ -88,7 +94,8 @@ def walks(draw):
     noisy = steps + rng.normal(0.0, noise, steps.shape)
     start = rng.uniform(-10, 10, 3)
     stamps = np.arange(n, dtype=float)
-    return Trajectory.from_increments(stamps, steps), Trajectory.from_increments(stamps, noisy, start)
+    reference = Trajectory.from_increments(stamps, steps)
+    return reference, Trajectory.from_increments(stamps, noisy, start)
 
 
 # --- against evo ---------------------------------------------------------------------------
@@ -125,6 +132,36 @@ def test_path_pairs_match_evo_when_delta_lands_on_a_pose(pair, data, all_pairs):
     for s in steps[:k]:
         delta += s
     assert our_pairs(estimate, delta, "m", all_pairs) == evo_pairs(estimate, delta, "m", all_pairs)
+
+
+@pytest.mark.parametrize("step,turn", [(0.1, 0.01), (0.25, 0.1), (0.05, 0.3)])
+@pytest.mark.parametrize("delta", [0.5, 1.0, 2.0])
+@pytest.mark.parametrize("all_pairs", [False, True])
+def test_path_pairs_match_evo_on_constant_speed_arcs(step, turn, delta, all_pairs):
+    """Simulator-style constant steps: running sums sit within ulps of ``delta`` again and
+    again, where a global cumulative sum (instead of evo's restarted one) picks other pairs."""
+    traj = Trajectory.from_increments(np.arange(1500), np.tile([step, 0.0, turn], (1499, 1)))
+    assert our_pairs(traj, delta, "m", all_pairs) == evo_pairs(traj, delta, "m", all_pairs)
+
+
+def test_all_path_pairs_take_the_first_pose_of_a_stop():
+    """evo's argmin picks the first of equally distant poses, i.e. where a stop begins."""
+    x = np.array([0.0, 0.5, 0.95, 0.95, 0.95, 0.95, 1.5, 2.0, 2.5])
+    traj = Trajectory(np.arange(len(x)), np.column_stack([x, np.zeros((len(x), 2))]))
+    pairs = our_pairs(traj, 1.0, "m", True)
+    assert pairs[0] == (0, 2)
+    assert pairs == evo_pairs(traj, 1.0, "m", True)
+
+
+@pytest.mark.parametrize("delta", [2.5, 5.0])
+def test_all_path_pairs_accept_a_gap_of_exactly_the_tolerance(delta):
+    tol = REL_DELTA_TOL * delta
+    x = np.array([0.0, delta - tol, delta + tol, delta + 3 * tol])
+    assert abs((x[1] - x[0]) - delta) == tol  # exact by construction
+    traj = Trajectory(np.arange(4), np.column_stack([x, np.zeros((4, 2))]))
+    pairs = our_pairs(traj, delta, "m", True)
+    assert pairs[0] == (0, 1)  # first of two candidates exactly tol away
+    assert pairs == evo_pairs(traj, delta, "m", True)
 
 
 def test_step_lengths_match_evo_bit_for_bit():
@@ -190,12 +227,22 @@ def test_metre_pairs_on_a_line_with_exact_steps():
     assert (j - i).tolist() == [4] * 13
 
 
-def test_metre_pairs_follow_the_estimate_path():
+def test_metre_pairs_follow_the_estimate_path_on_request():
     """Like evo's default (``pairs_from_reference=False``), pairs come from the estimate."""
     reference, estimate = line(1.0, 21), line(0.5, 21)
-    result = rpe(reference, estimate, delta=2.0, unit="m")
+    result = rpe(reference, estimate, delta=2.0, unit="m", pairs_from="estimate")
     assert result.n_pairs == 5  # every 4 estimate steps of 0.5 m
     assert result.trans_rmse == pytest.approx(2.0)  # 4 m of reference against 2 m
+
+
+def test_metre_pairs_follow_the_reference_path_by_default():
+    """Every backend is scored on the same pairs, even one whose estimate stands still."""
+    reference, estimate = line(1.0, 21), line(0.5, 21)
+    result = rpe(reference, estimate, delta=2.0, unit="m")
+    assert result.n_pairs == 10  # every 2 reference steps of 1 m
+    assert result.trans_rmse == pytest.approx(1.0)  # 2 m of reference against 1 m
+    still = line(0.0, 21)
+    assert rpe(reference, still, delta=2.0, unit="m").trans_rmse == pytest.approx(2.0)
 
 
 def test_bad_arguments_raise_value_error():

@@ -111,6 +111,21 @@ def test_zero_noise_odometry_equals_true_increments(world):
     np.testing.assert_allclose(log.dead_reckoning().poses[:, :2], log.reference.xy, atol=1e-7)
 
 
+def test_measured_wheel_travel_has_scale_error_and_travel_proportional_noise():
+    """d_meas = d (1 + e) + n with n ~ N(0, k^2 |d|) per wheel and time step."""
+    d = np.full(200_000, 0.01)
+    drive = kin.Drive(d_left=d, d_right=-4 * d, step_ticks=np.array([0, len(d)]), dt=0.05)
+    cfg = SimulationConfig(wheel_scale_error_left=0.01, wheel_scale_error_right=-0.02,
+                           wheel_noise=0.004)
+    left, right = kin.measure_wheels(drive, cfg, np.random.default_rng(0))
+    assert np.mean(left / d) == pytest.approx(1.01, abs=1e-3)
+    assert np.mean(right / (-4 * d)) == pytest.approx(0.98, abs=1e-3)
+    assert np.std(left - 1.01 * d) == pytest.approx(0.004 * np.sqrt(0.01), rel=0.02)
+    assert np.std(right + 4 * 0.98 * d) == pytest.approx(0.004 * np.sqrt(0.04), rel=0.02)
+    again = kin.measure_wheels(drive, cfg, np.random.default_rng(0))
+    assert np.array_equal(left, again[0]) and np.array_equal(right, again[1])
+
+
 def test_systematic_errors_scale_as_defined():
     """Equal wheel and wheelbase scale errors scale distances by (1 + e), angles not at all."""
     e = 0.02
@@ -124,7 +139,8 @@ def test_systematic_errors_scale_as_defined():
 
 def test_heading_bias_accumulates_per_metre():
     bias = 0.002
-    log = simulate("office-loop", 0, SimulationConfig(**{**NO_ODOMETRY_ERROR, "heading_bias": bias}))
+    cfg = SimulationConfig(**{**NO_ODOMETRY_ERROR, "heading_bias": bias})
+    log = simulate("office-loop", 0, cfg)
     extra = se2.wrap_angle(log.odometry[:, 2] - log.reference.increments()[:, 2]).sum()
     assert extra == pytest.approx(bias * log.reference.path_length(), rel=2e-3)
 

@@ -96,6 +96,11 @@ class RpeMetric(_Strict):
 
     delta: float = Field(1.0, gt=0, description="Pair spacing, in `unit`.")
     unit: Literal["frames", "m"] = Field("m", description="Spacing in log steps or metres.")
+    pairs_from: Literal["reference", "estimate"] = Field(
+        "reference",
+        description="Whose path picks metre-spaced pairs; the reference scores every backend "
+        "on the same pairs.",
+    )
 
 
 class MetricsConfig(_Strict):

@@ -80,8 +80,8 @@ def arc_increments(d_left: np.ndarray, d_right: np.ndarray, wheelbase: float,
 
     Rotating the pose by ``Δθ = ω dt`` about the ICC (eq. 3) moves the axle midpoint by
     ``(R sin Δθ, R (1 − cos Δθ))``; with ``d = R Δθ`` this is written in the form
-    ``d · sinc(Δθ/2) · (cos(Δθ/2), sin(Δθ/2))``, which is exact and also holds for the straight
-    line (``Δθ = 0``) and the rotation in place (``d = 0``).
+    ``d · sinc(Δθ/2) · (cos(Δθ/2), sin(Δθ/2))``, which is exact and also holds for the
+    straight line (``Δθ = 0``) and the rotation in place (``d = 0``).
 
     Parameters
     ----------
@@ -99,7 +99,7 @@ def arc_increments(d_left: np.ndarray, d_right: np.ndarray, wheelbase: float,
     """
     d_left, d_right = np.asarray(d_left, dtype=float), np.asarray(d_right, dtype=float)
     d = 0.5 * (d_left + d_right)
-    dtheta = (d_right - d_left) / wheelbase + heading_bias * d
+    dtheta = (d_right - d_left) / wheelbase + heading_bias * np.abs(d)
     half = 0.5 * dtheta
     chord = d * np.sinc(half / np.pi)  # np.sinc(x) = sin(pi x) / (pi x)
     return np.stack([chord * np.cos(half), chord * np.sin(half), dtheta], axis=-1)
@@ -127,11 +127,13 @@ class Drive:
 
 
 def _control(dist: float, alpha: float, cfg: SimulationConfig) -> tuple[float, float]:
-    """Linear and angular speed towards a target ``dist`` metres away at bearing ``alpha``."""
-    omega = max(-cfg.max_turn_rate, min(cfg.max_turn_rate, cfg.heading_gain * alpha))
+    """Linear (m/s) and angular (rad/s) speed towards a target ``dist`` metres away at bearing
+    ``alpha`` (rad); neither overshoots the target within one time step."""
+    gain = min(cfg.heading_gain, 1.0 / cfg.dt)
+    omega = max(-cfg.max_turn_rate, min(cfg.max_turn_rate, gain * alpha))
     if abs(alpha) > cfg.turn_in_place_angle:
         return 0.0, omega  # rotate in place: V_l = -V_r
-    return cfg.max_speed * math.cos(alpha), omega
+    return min(cfg.max_speed, dist / cfg.dt) * math.cos(alpha), omega
 
 
 def follow_path(waypoints: np.ndarray, start: np.ndarray, cfg: SimulationConfig) -> Drive:

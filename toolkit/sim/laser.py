@@ -116,8 +116,9 @@ def simulate_scans(poses: np.ndarray, world: World, cfg: SimulationConfig,
     return Scans(ranges=ranges, angles=angles, max_range=cfg.max_range)
 
 
-def visible_landmarks(poses: np.ndarray, world: World,
-                      cfg: SimulationConfig) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
+def visible_landmarks(
+    poses: np.ndarray, world: World, cfg: SimulationConfig
+) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
     """Landmarks in range, in the laser's field of view and not hidden behind a wall.
 
     Parameters
