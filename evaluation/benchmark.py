@@ -116,5 +116,5 @@ def bench_ate(n_poses: int = 100_000, repeats: int = 20, seed: int = 0) -> dict[
         "ratio_to_evo": ours / evo_ms if evo_ms else None,
         "repeats": repeats,
     }
-    logger.info("bench_ate: %s", result)
+    logger.debug("bench_ate: %s", result)
     return result

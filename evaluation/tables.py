@@ -124,6 +124,17 @@ def metric_keys(summary: list[SummaryRow]) -> list[str]:
     return list(keys) + [k for k in RESOURCE_KEYS if any(k in s.mean for s in summary)]
 
 
+#: Columns of the human-readable tables unless the caller picks others.
+HEADLINE_METRICS = ("ate_rmse", "ate_rot_rmse", "rpe_trans_rmse", "rpe_rot_rmse", "wall_s",
+                    "peak_rss_mb")
+
+
+def headline_metrics(summary: list[SummaryRow]) -> list[str]:
+    """The :data:`HEADLINE_METRICS` that appear in ``summary``, in that order."""
+    present = set(metric_keys(summary))
+    return [k for k in HEADLINE_METRICS if k in present]
+
+
 def _short_reason(reason: str | None) -> str:
     """First line of a reason, cut to a table cell's width."""
     lines = (reason or "").strip().splitlines()

@@ -74,12 +74,16 @@ def table(
     results: Path = typer.Argument(..., help="Results folder (or its results.sqlite)."),
     experiment: Optional[str] = typer.Option(None, "--experiment", help="Only this experiment."),
     fmt: Format = typer.Option(Format.md, "--format", help=FORMAT_HELP),
+    metrics: Optional[str] = typer.Option(
+        None, "--metrics", help="Comma-separated columns for md/latex, or 'all' (default: "
+        "ATE, RPE, wall time, peak memory). CSV and JSON always hold every metric."),
 ) -> None:
     """Print the comparison table of a results folder: mean ± std over seeds."""
-    _print_table(results, fmt, experiment)
+    _print_table(results, fmt, experiment, metrics)
 
 
-def _print_table(results: Path, fmt: Format, experiment: str | None) -> None:
+def _print_table(results: Path, fmt: Format, experiment: str | None,
+                 metrics: str | None = None) -> None:
     from evaluation import tables
     from toolkit.runner.store import ResultStore
 
@@ -92,10 +96,11 @@ def _print_table(results: Path, fmt: Format, experiment: str | None) -> None:
         typer.echo(render_mapping({"rows": tables.to_json(summary)}, fmt))
     elif fmt is Format.csv:
         typer.echo(tables.to_csv(summary).rstrip("\n"))
-    elif fmt is Format.latex:
-        typer.echo(tables.to_latex(summary))
     else:
-        typer.echo(tables.to_markdown(summary))
+        columns = (tables.headline_metrics(summary) if metrics is None else
+                   None if metrics == "all" else [m.strip() for m in metrics.split(",")])
+        render = tables.to_latex if fmt is Format.latex else tables.to_markdown
+        typer.echo(render(summary, columns).rstrip("\n"))
 
 
 @app.command()

@@ -50,10 +50,9 @@ def records_csv(records: list[dict[str, Any]], columns: list[str] | None = None)
 
 def records_latex(records: list[dict[str, Any]], columns: list[str] | None = None) -> str:
     """A booktabs LaTeX table of flat records."""
-    columns = columns or list(dict.fromkeys(k for r in records for k in r))
+    from evaluation.tables import latex_escape as esc
 
-    def esc(text: str) -> str:
-        return text.replace("\\", r"\textbackslash{}").replace("_", r"\_").replace("%", r"\%").replace("&", r"\&")
+    columns = columns or list(dict.fromkeys(k for r in records for k in r))
 
     lines = [r"\begin{tabular}{" + "l" * len(columns) + "}", r"\toprule",
              " & ".join(esc(c) for c in columns) + r" \\", r"\midrule"]

@@ -23,6 +23,7 @@ from toolkit.backend import Backend
 from toolkit.datasets import load_dataset
 from toolkit.io import write_tum
 from toolkit.registry import get_backend, make_backend
+from toolkit.runner import memory
 from toolkit.runner.manifest import manifest, now_iso
 from toolkit.runner.plan import RunSpec
 from toolkit.types import Log, PoseGraph
@@ -63,9 +64,12 @@ def execute_run(spec: RunSpec, data_path: Path) -> dict[str, Any]:
 def _run_backend(spec: RunSpec, data: Log, row: dict[str, Any]) -> None:
     backend = make_backend(spec.backend.name, spec.backend.params)
     rng = np.random.default_rng(spec.seed)
+    memory.reset_peak()
+    row["rss_before_mb"] = memory.rss_mb()
     t0 = time.perf_counter()
     estimate = backend.run(data, rng)
     row["wall_s"] = time.perf_counter() - t0
+    row["peak_rss_mb"] = memory.peak_rss_mb()
     row["metrics"] = evaluate_estimate(data, estimate, spec.metrics)
     row["status"] = "ok"
     row["_estimate"] = estimate
@@ -76,7 +80,7 @@ def _row(spec: RunSpec, started_at: str) -> dict[str, Any]:
     experiment, dataset, backend, seed, digest = spec.key
     return {"experiment": experiment, "dataset": dataset, "backend": backend, "seed": seed,
             "config_hash": digest, "status": "failed", "metrics": {}, "wall_s": None,
-            "peak_rss_mb": None, "error": None, "run_dir": str(spec.run_dir),
+            "peak_rss_mb": None, "rss_before_mb": None, "error": None, "run_dir": str(spec.run_dir),
             "started_at": started_at, "finished_at": None}
 
 

@@ -7,3 +7,4 @@ import toolkit.runner.execute  # noqa: F401
 from toolkit.registry import load_entry_points
 
 load_entry_points()
+import toolkit.sim  # noqa: E402,F401  (numba and the simulator's kernels: same baseline for every run)

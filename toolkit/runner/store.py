@@ -2,6 +2,10 @@
 
 Only the parent process writes. A finished (``ok``) row is never overwritten; a failed run
 that is retried replaces its failed row and counts the attempt.
+
+``wall_s`` is the backend's own run time; ``peak_rss_mb`` the worker process's peak resident
+memory while the backend ran, of which ``rss_before_mb`` was already resident when it started
+(interpreter, libraries, the loaded log).
 """
 
 from __future__ import annotations
@@ -25,6 +29,7 @@ CREATE TABLE IF NOT EXISTS runs (
     metrics TEXT NOT NULL DEFAULT '{}',
     wall_s REAL,
     peak_rss_mb REAL,
+    rss_before_mb REAL,
     error TEXT,
     run_dir TEXT,
     started_at TEXT,
@@ -35,7 +40,7 @@ CREATE TABLE IF NOT EXISTS runs (
 """
 
 _COLUMNS = ("experiment", "dataset", "backend", "seed", "config_hash", "status", "metrics",
-            "wall_s", "peak_rss_mb", "error", "run_dir", "started_at", "finished_at")
+            "wall_s", "peak_rss_mb", "rss_before_mb", "error", "run_dir", "started_at", "finished_at")
 
 _UPSERT = f"""
 INSERT INTO runs ({", ".join(_COLUMNS)}) VALUES ({", ".join("?" for _ in _COLUMNS)})

@@ -21,17 +21,11 @@ from toolkit.runner.plan import RunSpec
 _PRELOAD = ["toolkit.runner.preload"]
 
 
-def _peak_rss_mb() -> float:
-    return resource.getrusage(resource.RUSAGE_SELF).ru_maxrss / 1024.0  # Linux: KiB
-
-
 def _child(spec: RunSpec, data_path: Path, conn: Connection) -> None:
     if spec.limits.memory_mb:
         limit = spec.limits.memory_mb * 1024 * 1024
         resource.setrlimit(resource.RLIMIT_AS, (limit, limit))
-    row = execute_run(spec, data_path)
-    row["peak_rss_mb"] = _peak_rss_mb()
-    conn.send(row)
+    conn.send(execute_run(spec, data_path))
     conn.close()
 
 
