@@ -1,7 +1,7 @@
 """Differential-drive kinematics, a waypoint-following controller and the odometry model.
 
 The kinematics are eqs. (1)–(3) of section II of "Optimization of Rao Blackwellized Particle
-Filter SLAM using Firefly algorithm" (``/work/shared/papers/rbpf-firefly-gmapping.md``): two
+Filter SLAM using Firefly algorithm" (``../shared/papers/rbpf-firefly-gmapping.md``): two
 wheels on a common axis of length ``l`` turn the robot about the Instantaneous Centre of
 Curvature (ICC) at distance ``R`` from the axle midpoint,
 
