@@ -5,3 +5,4 @@ point in ``pyproject.toml``, the same way an external package adds its own backe
 """
 
 from backends import odometry  # noqa: F401  (registers "odometry")
+from backends import duckett_ga  # noqa: F401

@@ -8,12 +8,12 @@ from toolkit.types import Log
 
 
 def evaluate_estimate(log: Log, estimate: Estimate, config: MetricsConfig) -> dict[str, float]:
-    """Compute the configured metrics of ``estimate`` against ``log``'s reference.
+    """Compute the configured metrics of ``estimate`` against ``log``.
 
     Parameters
     ----------
     log : Log
-        The input log; trajectory metrics need ``log.reference``.
+        The input log; trajectory metrics need ``log.reference``, map metrics ``log.scans``.
     estimate : Estimate
         The backend's output, one pose per log step.
     config : MetricsConfig
@@ -22,23 +22,27 @@ def evaluate_estimate(log: Log, estimate: Estimate, config: MetricsConfig) -> di
     Returns
     -------
     dict of str to float
-        Keys from :meth:`AteResult.as_dict` and :meth:`RpeResult.as_dict`, plus
-        ``path_length_m``. Empty of ATE/RPE keys where the log has no reference.
+        ``path_length_m``; the keys of :meth:`AteResult.as_dict` and :meth:`RpeResult.as_dict`
+        where the log has a reference; the ``map_*`` keys of
+        :func:`evaluation.map_metrics.map_metrics` where it has scans.
     """
+    from evaluation.align import align_trajectory
     from evaluation.ate import ate
+    from evaluation.map_metrics import MapSettings, map_metrics
     from evaluation.rpe import rpe
 
-    out: dict[str, float] = {"path_length_m": estimate.trajectory.path_length()}
-    if log.reference is None:
-        return out
-    if len(estimate.trajectory) != len(log.reference):
-        raise ValueError(
-            f"estimate has {len(estimate.trajectory)} poses for a log of {len(log.reference)} steps"
-        )
-    if config.ate is not None:
-        out.update(ate(log.reference, estimate.trajectory, align=config.ate.align).as_dict())
-    if config.rpe is not None:
-        result = rpe(log.reference, estimate.trajectory, delta=config.rpe.delta,
+    trajectory = estimate.trajectory
+    if len(trajectory) != len(log):
+        raise ValueError(f"estimate has {len(trajectory)} poses for a log of {len(log)} steps")
+    out: dict[str, float] = {"path_length_m": trajectory.path_length()}
+    if log.reference is not None and config.ate is not None:
+        out.update(ate(log.reference, trajectory, align=config.ate.align).as_dict())
+    if log.reference is not None and config.rpe is not None:
+        result = rpe(log.reference, trajectory, delta=config.rpe.delta,
                      unit=config.rpe.unit, pairs_from=config.rpe.pairs_from)
         out.update(result.as_dict())
+    if log.scans is not None and config.map is not None:
+        settings = MapSettings(**config.map.model_dump())
+        aligned = align_trajectory(log.reference, trajectory) if log.reference is not None else None
+        out.update(map_metrics(log, trajectory, settings, aligned))
     return out

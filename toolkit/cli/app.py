@@ -132,6 +132,19 @@ def bench(
 
 
 @app.command()
+def plot(
+    run_dir: Path = typer.Argument(..., help="A run folder under results/<exp>/runs/."),
+    data_path: Optional[Path] = typer.Option(None, "--data-path", help=DATA_PATH_HELP),
+    out: Optional[Path] = typer.Option(None, "--out", help="Folder for the PNGs (default: run)."),
+) -> None:
+    """Draw a run's trajectories over the reference, its map, and its convergence curve."""
+    from toolkit.cli.commands import plot_run
+
+    for path in plot_run(run_dir, resolve_data_path(data_path), out):
+        typer.echo(str(path))
+
+
+@app.command()
 def backends(fmt: Format = typer.Option(Format.table, "--format", help=FORMAT_HELP)) -> None:
     """List the registered backends and what each needs."""
     from toolkit.cli.commands import backend_records

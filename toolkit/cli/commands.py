@@ -66,3 +66,59 @@ def evaluate_files(reference: Path, estimate: Path, align: str, rpe_delta: float
     out.update(ate(ref, est, align=align).as_dict())
     out.update(rpe(ref, est, delta=rpe_delta, unit=rpe_unit).as_dict())
     return out
+
+
+def plot_run(run_dir: Path, data_path: Path, out: Path | None = None) -> list[Path]:
+    """Draw a finished run's figures: trajectories, map and (if any) convergence.
+
+    Parameters
+    ----------
+    run_dir : pathlib.Path
+        A run folder (``results/<exp>/runs/<dataset>/<backend>/seed-...``).
+    data_path : pathlib.Path
+        Where the run's dataset is found again (its scans rebuild the map).
+    out : pathlib.Path, optional
+        Folder for the PNG files; default the run folder.
+
+    Returns
+    -------
+    list of pathlib.Path
+        The files written.
+    """
+    import json
+
+    import yaml
+
+    from evaluation import plots
+    from evaluation.align import align_trajectory
+    from toolkit.datasets import load_dataset
+    from toolkit.errors import SlamkitError
+    from toolkit.grid import count_grid, prepare_beams
+    from toolkit.io import read_tum
+
+    if not (run_dir / "trajectory.tum").is_file():
+        raise SlamkitError(f"{run_dir}: not a finished run folder (no trajectory.tum)")
+    out = out or run_dir
+    config = yaml.safe_load((run_dir / "config.yaml").read_text())
+    title = f"{config['dataset']['name']} / {config['backend'].get('label') or config['backend']['name']}"
+    estimate = read_tum(run_dir / "trajectory.tum")
+    shown = {"estimate": estimate}
+    if (run_dir / "reference.tum").is_file():
+        reference = read_tum(run_dir / "reference.tum")
+        shown = {"reference": reference, "estimate (aligned)": align_trajectory(reference, estimate)}
+    written = [plots.plot_trajectories(shown, out / "trajectories.png", title)]
+    spec = DATASET_SOURCES[config["dataset"]["source"]].model_validate(config["dataset"])
+    log = load_dataset(spec, data_path)
+    if getattr(log, "scans", None) is not None:
+        metric = (config.get("metrics") or {}).get("map") or {}
+        beams = prepare_beams(log.scans, beam_step=metric.get("beam_step", 5),
+                              range_cut=metric.get("range_cut", 8.0))
+        key = "estimate (aligned)" if "reference" in shown else "estimate"
+        grid = count_grid(shown[key].poses, beams, resolution=metric.get("resolution", 0.1))
+        written.append(plots.plot_map(grid, shown, out / "map.png", title))
+    diagnostics_file = run_dir / "diagnostics.json"
+    if diagnostics_file.is_file():
+        series = plots.convergence_series(json.loads(diagnostics_file.read_text()))
+        if series:
+            written.append(plots.plot_convergence(series, out / "convergence.png", title))
+    return written

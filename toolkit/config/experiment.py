@@ -103,11 +103,23 @@ class RpeMetric(_Strict):
     )
 
 
+class MapMetric(_Strict):
+    """Map metrics: the map is rebuilt from the estimated trajectory and the log's scans."""
+
+    resolution: float = Field(0.1, gt=0, description="Grid cell size, m (Duckett: 10 cm).")
+    beam_step: int = Field(5, ge=1, description="Use every n-th beam (Duckett: 1 of 5).")
+    range_cut: float = Field(8.0, gt=0, description="Beams are cut at this range, m.")
+    weight: float = Field(0.3, ge=0, description="w in Duckett's F = MC1 + w·MC2.")
+
+
 class MetricsConfig(_Strict):
     """Which metrics to compute; a metric set to null is skipped."""
 
     ate: AteMetric | None = Field(default_factory=AteMetric, description="ATE settings.")
     rpe: RpeMetric | None = Field(default_factory=RpeMetric, description="RPE settings.")
+    map: MapMetric | None = Field(
+        default_factory=MapMetric, description="Map consistency and agreement (logs with scans)."
+    )
 
 
 class Limits(_Strict):

@@ -29,8 +29,16 @@ def _bench_ate() -> dict[str, Any]:
     return bench_ate()
 
 
+def _bench_fitness() -> dict[str, Any]:
+    from toolkit.grid.benchmark import bench_fitness
+
+    return bench_fitness()
+
+
 BENCHMARKS: dict[str, Benchmark] = {
     "ate": Benchmark("ate", "ATE (SE(2)-aligned) of 100,000 poses; ratio to evo's APE", _bench_ate),
+    "fitness": Benchmark("fitness", "Duckett fitness of 50 candidate trajectories, freiburg-079; "
+                         "ratio to a plain numba Bresenham", _bench_fitness),
 }
 
 

@@ -161,6 +161,14 @@ def _jitter(rng: np.random.Generator, points: np.ndarray, sigma: float) -> np.nd
     return points + np.clip(rng.normal(0.0, sigma, points.shape), -2 * sigma, 2 * sigma)
 
 
+#: Every world is shifted by this (metres) so that no wall lies exactly on a grid-cell boundary
+#: (multiples of 1, 5 or 10 cm). A wall on a boundary splits its hits between two cell rows,
+#: and the beams to one row then pass through the other: Duckett's MC1 of the *true*
+#: trajectory doubled (10,421 against 4,053 once shifted, office-loop seed 2, 10 cm cells) and
+#: ranked it below the drifting odometry. Real buildings are not aligned to a map grid.
+WORLD_OFFSET = np.array([0.0317, 0.0583])
+
+
 def get_world(name: str, seed: int = 0) -> World:
     """The geometry of world ``name`` with the landmark and waypoint jitter of ``seed``.
 
@@ -184,7 +192,7 @@ def get_world(name: str, seed: int = 0) -> World:
     streams = seed_streams(seed)
     return World(
         name=name,
-        segments=blueprint.segments,
-        landmarks=_jitter(streams["world"], blueprint.landmarks, LANDMARK_JITTER),
-        waypoints=_jitter(streams["path"], blueprint.waypoints, WAYPOINT_JITTER),
+        segments=blueprint.segments + np.tile(WORLD_OFFSET, 2),
+        landmarks=_jitter(streams["world"], blueprint.landmarks, LANDMARK_JITTER) + WORLD_OFFSET,
+        waypoints=_jitter(streams["path"], blueprint.waypoints, WAYPOINT_JITTER) + WORLD_OFFSET,
     )
