@@ -224,3 +224,22 @@ def test_sigkill_mid_sweep_then_rerun_loses_nothing_and_duplicates_nothing(tmp_p
     for seed, finished_at in before:
         assert after[seed] == finished_at  # finished results were not redone or overwritten
     assert not list((tmp_path / "out").glob("runs/*/*/.*.tmp-*"))
+
+
+def test_plot_draws_trajectories_map_and_convergence(tmp_path):
+    exp = write_experiment(tmp_path, f"""
+        name: plot
+        workers: 0
+        datasets: [{SIM}]
+        backends: [{{name: duckett-ga, params: {{population_size: 6, generations: 3}}}}]
+    """)
+    assert slamkit("run", str(exp), "--no-progress").returncode == 0
+    folder = next((tmp_path / "out" / "runs" / "sim" / "duckett-ga").iterdir())
+    proc = slamkit("plot", str(folder), "--out", str(tmp_path / "figs"))
+    assert proc.returncode == 0, proc.stderr
+    for name in ("trajectories.png", "map.png", "convergence.png"):
+        png = tmp_path / "figs" / name
+        assert png.read_bytes()[:8] == b"\x89PNG\r\n\x1a\n", name
+    assert (tmp_path / "figs" / "map.pgm").read_bytes()[:2] == b"P5"
+    assert "resolution: 0.1" in (tmp_path / "figs" / "map.yaml").read_text()
+    _one_line_error(slamkit("plot", str(tmp_path)), "not a finished run folder")

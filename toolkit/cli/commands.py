@@ -71,6 +71,8 @@ def evaluate_files(reference: Path, estimate: Path, align: str, rpe_delta: float
 def plot_run(run_dir: Path, data_path: Path, out: Path | None = None) -> list[Path]:
     """Draw a finished run's figures: trajectories, map and (if any) convergence.
 
+    Also writes the map as ``map.pgm`` + ``map.yaml`` (ROS map_server convention).
+
     Parameters
     ----------
     run_dir : pathlib.Path
@@ -93,7 +95,7 @@ def plot_run(run_dir: Path, data_path: Path, out: Path | None = None) -> list[Pa
     from evaluation.align import align_trajectory
     from toolkit.datasets import load_dataset
     from toolkit.errors import SlamkitError
-    from toolkit.grid import count_grid, prepare_beams
+    from toolkit.grid import count_grid, prepare_beams, write_map
     from toolkit.io import read_tum
 
     if not (run_dir / "trajectory.tum").is_file():
@@ -116,6 +118,7 @@ def plot_run(run_dir: Path, data_path: Path, out: Path | None = None) -> list[Pa
         key = "estimate (aligned)" if "reference" in shown else "estimate"
         grid = count_grid(shown[key].poses, beams, resolution=metric.get("resolution", 0.1))
         written.append(plots.plot_map(grid, shown, out / "map.png", title))
+        written.extend(write_map(grid, out / "map"))  # PGM + YAML for ROS map_server
     diagnostics_file = run_dir / "diagnostics.json"
     if diagnostics_file.is_file():
         series = plots.convergence_series(json.loads(diagnostics_file.read_text()))
