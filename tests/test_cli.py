@@ -243,3 +243,38 @@ def test_plot_draws_trajectories_map_and_convergence(tmp_path):
     assert (tmp_path / "figs" / "map.pgm").read_bytes()[:2] == b"P5"
     assert "resolution: 0.1" in (tmp_path / "figs" / "map.yaml").read_text()
     _one_line_error(slamkit("plot", str(tmp_path)), "not a finished run folder")
+
+
+def test_workers_of_a_killed_sweep_stop_by_themselves(tmp_path):
+    import signal
+    import subprocess
+    import time
+
+    from helpers import PLUGINS
+
+    pid_file = tmp_path / "worker.pid"
+    exp = write_experiment(tmp_path, f"""
+        name: orphan
+        workers: 1
+        datasets: [{SIM}]
+        backends: [{{name: plugin-misbehave, params: {{mode: ok, seconds: 60, pid_file: {pid_file}}}}}]
+    """)
+    exe = os.path.join(os.path.dirname(os.sys.executable), "slamkit")
+    sweep = subprocess.Popen([exe, "run", str(exp), "--no-progress"],
+                             env={**os.environ, "PYTHONPATH": str(PLUGINS)},
+                             stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL)
+    deadline = time.monotonic() + 60
+    while not pid_file.exists() and time.monotonic() < deadline:
+        time.sleep(0.1)
+    worker = int(pid_file.read_text())
+    os.kill(sweep.pid, signal.SIGKILL)  # the sweep alone, not its process group
+    sweep.wait()
+    deadline = time.monotonic() + 10
+    alive = True
+    while alive and time.monotonic() < deadline:
+        time.sleep(0.2)
+        try:
+            os.kill(worker, 0)
+        except ProcessLookupError:
+            alive = False
+    assert not alive, "the worker outlived its sweep"

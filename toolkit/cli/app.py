@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import logging
+import signal
 import sys
 from pathlib import Path
 from typing import Optional
@@ -56,6 +57,8 @@ def run(
     from toolkit.runner.sweep import run_experiment
 
     exp = load_experiment(experiment, set_)
+    # SIGTERM ends the sweep like Ctrl-C: workers are stopped, finished runs are kept.
+    signal.signal(signal.SIGTERM, lambda *_: sys.exit(143))
     result = run_experiment(exp, resolve_data_path(data_path), workers, show_progress=progress)
     logging.getLogger("slamkit").info(
         "%d runs planned, %d executed, %d already finished, %d recovered, %d failed; results in %s",

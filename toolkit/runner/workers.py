@@ -8,7 +8,9 @@ into a ``failed`` row and the sweep goes on.
 from __future__ import annotations
 
 import multiprocessing as mp
+import os
 import resource
+import threading
 import time
 from collections.abc import Callable, Iterator
 from multiprocessing.connection import Connection, wait
@@ -21,7 +23,26 @@ from toolkit.runner.plan import RunSpec
 _PRELOAD = ["toolkit.runner.preload"]
 
 
-def _child(spec: RunSpec, data_path: Path, conn: Connection) -> None:
+def _exit_when_orphaned(sweep_pid: int, interval_s: float = 1.0) -> None:
+    """End this worker once the sweep process ``sweep_pid`` is gone.
+
+    A sweep killed outright cannot stop its workers (nor does the forkserver they are forked
+    from end with it); without this they would run on, taking the cores of the next sweep.
+    """
+
+    def watch() -> None:
+        while True:
+            time.sleep(interval_s)
+            try:
+                os.kill(sweep_pid, 0)
+            except ProcessLookupError:
+                os._exit(1)
+
+    threading.Thread(target=watch, name="orphan-watch", daemon=True).start()
+
+
+def _child(spec: RunSpec, data_path: Path, conn: Connection, sweep_pid: int) -> None:
+    _exit_when_orphaned(sweep_pid)
     if spec.limits.memory_mb:
         limit = spec.limits.memory_mb * 1024 * 1024
         resource.setrlimit(resource.RLIMIT_AS, (limit, limit))
@@ -50,7 +71,8 @@ def run_in_processes(
         while pending and len(active) < workers:
             spec = pending.pop()
             recv, send = ctx.Pipe(duplex=False)
-            proc = ctx.Process(target=_child, args=(spec, data_path, send), daemon=True)
+            proc = ctx.Process(target=_child, args=(spec, data_path, send, os.getpid()),
+                               daemon=True)
             proc.start()
             send.close()
             active[proc.sentinel] = (spec, proc, recv, time.monotonic())

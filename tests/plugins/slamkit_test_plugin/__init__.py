@@ -42,6 +42,7 @@ class MisbehaveConfig(BackendConfig):
 
     mode: str = Field("raise", description="raise | kill | sleep")
     seconds: float = Field(0.0, ge=0, description="Sleep this long first.")
+    pid_file: str = Field("", description="Write the worker's pid here before sleeping.")
 
 
 @register_backend("plugin-misbehave", config=MisbehaveConfig, needs={"odometry"})
@@ -49,6 +50,9 @@ class Misbehave(Backend):
     """Raises, kills its own process, or sleeps, to test that the sweep survives."""
 
     def run(self, log, rng, progress=None):
+        if self.config.pid_file:
+            with open(self.config.pid_file, "w") as fh:
+                fh.write(str(os.getpid()))
         time.sleep(self.config.seconds)
         if self.config.mode == "raise":
             raise RuntimeError("deliberate failure")
