@@ -124,8 +124,9 @@ def _check_simulated(spec, i: int, problems: list[Problem]) -> None:
 def _backends(entries: Any, problems: list[Problem]) -> Any:
     from toolkit.registry import available_backends, get_backend
 
-    if entries == "all":
-        entries = [{"name": name} for name in available_backends()]
+    if entries == "all":  # dead reckoning first: the floor every other row is read against
+        names = sorted(available_backends(), key=lambda name: (name != "odometry", name))
+        entries = [{"name": name} for name in names]
     if not isinstance(entries, list):
         return entries
     out = []

@@ -99,7 +99,9 @@ class ResultStore:
         configs keeps only its most recently finished row, so tables never mix configs.
         """
         query = "SELECT * FROM runs" + (" WHERE experiment = ?" if experiment else "")
-        cur = self._db.execute(query + " ORDER BY id", (experiment,) if experiment else ())
+        # Runs start in plan order (datasets × backends × seeds) but finish in any order.
+        order = " ORDER BY started_at, id"
+        cur = self._db.execute(query + order, (experiment,) if experiment else ())
         rows = [dict(r) for r in cur]
         for row in rows:
             row["metrics"] = json.loads(row["metrics"] or "{}")
@@ -110,4 +112,4 @@ class ResultStore:
             key = (row["experiment"], row["dataset"], row["backend"], row["seed"])
             if key not in latest or (row["finished_at"] or "") >= (latest[key]["finished_at"] or ""):
                 latest[key] = row
-        return sorted(latest.values(), key=lambda r: r["id"])
+        return sorted(latest.values(), key=lambda r: ((r["started_at"] or ""), r["id"]))
