@@ -5,8 +5,13 @@ from __future__ import annotations
 from pathlib import Path
 
 import pytest
+from hypothesis import settings
 
 from toolkit.datapath import in_ci, resolve_data_path
+
+# No per-example deadline: a loaded 2-core CI machine must not turn slowness into failures.
+settings.register_profile("slamkit", deadline=None)
+settings.load_profile("slamkit")
 
 
 @pytest.fixture(scope="session")
