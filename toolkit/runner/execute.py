@@ -45,7 +45,7 @@ def not_applicable_reason(backend: type[Backend], data: Log | PoseGraph) -> str 
 
 def execute_run(spec: RunSpec, data_path: Path) -> dict[str, Any]:
     """Run ``spec`` and write its folder; never raises (a crash becomes a ``failed`` row)."""
-    row = _row(spec, started_at=now_iso())
+    row = blank_row(spec, started_at=now_iso())
     try:
         data = load_dataset(spec.dataset, data_path)
         reason = not_applicable_reason(get_backend(spec.backend.name), data)
@@ -76,7 +76,8 @@ def _run_backend(spec: RunSpec, data: Log, row: dict[str, Any]) -> None:
     row["_reference"] = data.reference
 
 
-def _row(spec: RunSpec, started_at: str) -> dict[str, Any]:
+def blank_row(spec: RunSpec, started_at: str) -> dict[str, Any]:
+    """A result row for ``spec`` with nothing measured yet (status ``failed`` until it is)."""
     experiment, dataset, backend, seed, digest = spec.key
     return {"experiment": experiment, "dataset": dataset, "backend": backend, "seed": seed,
             "config_hash": digest, "status": "failed", "metrics": {}, "wall_s": None,

@@ -17,7 +17,8 @@ from multiprocessing.connection import Connection, wait
 from pathlib import Path
 from typing import Any
 
-from toolkit.runner.execute import execute_run
+from toolkit.runner.execute import blank_row, execute_run
+from toolkit.runner.manifest import now_iso
 from toolkit.runner.plan import RunSpec
 
 _PRELOAD = ["toolkit.runner.preload"]
@@ -51,10 +52,7 @@ def _child(spec: RunSpec, data_path: Path, conn: Connection, sweep_pid: int) -> 
 
 
 def _died_row(spec: RunSpec, reason: str) -> dict[str, Any]:
-    from toolkit.runner.execute import _row
-    from toolkit.runner.manifest import now_iso
-
-    row = _row(spec, started_at=now_iso())
+    row = blank_row(spec, started_at=now_iso())
     row.update(status="failed", error=reason, finished_at=now_iso())
     return row
 
