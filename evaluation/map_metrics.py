@@ -16,23 +16,12 @@ so all backends are scored the same way.
 
 from __future__ import annotations
 
-from dataclasses import dataclass
-
 import numpy as np
 from scipy import ndimage
 
+from toolkit.config.experiment import MapMetric
 from toolkit.grid import CountGrid, GridSpec, count_grid, prepare_beams
 from toolkit.types import Log, Trajectory
-
-
-@dataclass(frozen=True)
-class MapSettings:
-    """How maps are built for the metrics (the Duckett benchmark's settings by default)."""
-
-    resolution: float = 0.1
-    beam_step: int = 5
-    range_cut: float = 8.0
-    weight: float = 0.3
 
 
 def consistency(grid: CountGrid) -> float:
@@ -90,7 +79,7 @@ def occupied_agreement(estimate: CountGrid, reference: CountGrid) -> dict[str, f
 
 
 def map_metrics(
-    log: Log, estimate: Trajectory, settings: MapSettings, aligned: Trajectory | None = None
+    log: Log, estimate: Trajectory, settings: MapMetric, aligned: Trajectory | None = None
 ) -> dict[str, float]:
     """All map metrics of ``estimate`` on ``log`` (which must have scans).
 
@@ -100,7 +89,8 @@ def map_metrics(
         Supplies the scans and, if present, the reference trajectory.
     estimate : Trajectory
         One pose per log step.
-    settings : MapSettings
+    settings : MapMetric
+        Grid resolution, beam subsampling, range cut and the weight w of F.
     aligned : Trajectory, optional
         ``estimate`` aligned to the reference (as ATE aligns it); needed for the agreement
         metrics, which are skipped without it or without a reference.

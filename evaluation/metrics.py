@@ -28,7 +28,7 @@ def evaluate_estimate(log: Log, estimate: Estimate, config: MetricsConfig) -> di
     """
     from evaluation.align import align_trajectory
     from evaluation.ate import ate
-    from evaluation.map_metrics import MapSettings, map_metrics
+    from evaluation.map_metrics import map_metrics
     from evaluation.rpe import rpe
 
     trajectory = estimate.trajectory
@@ -42,7 +42,6 @@ def evaluate_estimate(log: Log, estimate: Estimate, config: MetricsConfig) -> di
                      unit=config.rpe.unit, pairs_from=config.rpe.pairs_from)
         out.update(result.as_dict())
     if log.scans is not None and config.map is not None:
-        settings = MapSettings(**config.map.model_dump())
         aligned = align_trajectory(log.reference, trajectory) if log.reference is not None else None
-        out.update(map_metrics(log, trajectory, settings, aligned))
+        out.update(map_metrics(log, trajectory, config.map, aligned))
     return out

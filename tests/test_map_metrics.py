@@ -4,9 +4,10 @@ import numpy as np
 import pytest
 
 from evaluation.map_metrics import (
-    MapSettings, compactness, consistency, map_metrics, map_quality, occupied_agreement,
+    compactness, consistency, map_metrics, map_quality, occupied_agreement,
     path_conflicts,
 )
+from toolkit.config.experiment import MapMetric
 from toolkit.grid import CountGrid, GridSpec
 from toolkit.sim import simulate
 from toolkit.types import Trajectory
@@ -53,7 +54,7 @@ def test_agreement_within_one_cell():
 
 def test_reference_map_beats_dead_reckoning_on_a_simulated_loop():
     log = simulate("office-loop", seed=2)
-    settings = MapSettings()
+    settings = MapMetric()
     truth = map_metrics(log, log.reference, settings, aligned=log.reference)
     odometry = log.dead_reckoning()
     from evaluation.align import align_trajectory

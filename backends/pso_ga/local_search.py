@@ -12,6 +12,7 @@ from __future__ import annotations
 import numpy as np
 
 from toolkit import se2
+from toolkit.grid.spec import lattice_index
 
 
 def cell_keys(points: np.ndarray, resolution: float) -> np.ndarray:
@@ -29,9 +30,8 @@ def cell_keys(points: np.ndarray, resolution: float) -> np.ndarray:
     ndarray of int64, shape (...)
         ``row * 2**32 + col`` with ``row = floor(y / res)``, ``col = floor(x / res)``.
     """
-    inv = 1.0 / resolution
-    rows = np.floor(points[..., 1] * inv).astype(np.int64)
-    cols = np.floor(points[..., 0] * inv).astype(np.int64)
+    rows = lattice_index(points[..., 1], resolution)
+    cols = lattice_index(points[..., 0], resolution)
     return (rows << np.int64(32)) + cols
 
 

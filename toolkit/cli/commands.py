@@ -8,7 +8,7 @@ from typing import Any
 
 from toolkit.backend import OnlineBackend
 from toolkit.datasets import registered_datasets
-from toolkit.config.experiment import DATASET_SOURCES
+from toolkit.config.experiment import DATASET_SOURCES, MapMetric
 
 
 def backend_records() -> list[dict[str, Any]]:
@@ -112,11 +112,10 @@ def plot_run(run_dir: Path, data_path: Path, out: Path | None = None) -> list[Pa
     spec = DATASET_SOURCES[config["dataset"]["source"]].model_validate(config["dataset"])
     log = load_dataset(spec, data_path)
     if getattr(log, "scans", None) is not None:
-        metric = (config.get("metrics") or {}).get("map") or {}
-        beams = prepare_beams(log.scans, beam_step=metric.get("beam_step", 5),
-                              range_cut=metric.get("range_cut", 8.0))
+        metric = MapMetric.model_validate((config.get("metrics") or {}).get("map") or {})
+        beams = prepare_beams(log.scans, beam_step=metric.beam_step, range_cut=metric.range_cut)
         key = "estimate (aligned)" if "reference" in shown else "estimate"
-        grid = count_grid(shown[key].poses, beams, resolution=metric.get("resolution", 0.1))
+        grid = count_grid(shown[key].poses, beams, resolution=metric.resolution)
         written.append(plots.plot_map(grid, shown, out / "map.png", title))
         written.extend(write_map(grid, out / "map"))  # PGM + YAML for ROS map_server
     diagnostics_file = run_dir / "diagnostics.json"

@@ -19,14 +19,14 @@ import numpy as np
 import yaml
 
 from evaluation.metrics import evaluate_estimate
-from toolkit.backend import Backend
+from toolkit.backend import Backend, Estimate
 from toolkit.datasets import load_dataset
 from toolkit.io import write_tum
 from toolkit.registry import get_backend, make_backend
 from toolkit.runner import memory
 from toolkit.runner.manifest import manifest, now_iso
 from toolkit.runner.plan import RunSpec
-from toolkit.types import Log, PoseGraph
+from toolkit.types import Log, PoseGraph, Trajectory
 
 log = logging.getLogger(__name__)
 
@@ -46,22 +46,25 @@ def not_applicable_reason(backend: type[Backend], data: Log | PoseGraph) -> str 
 def execute_run(spec: RunSpec, data_path: Path) -> dict[str, Any]:
     """Run ``spec`` and write its folder; never raises (a crash becomes a ``failed`` row)."""
     row = blank_row(spec, started_at=now_iso())
+    estimate, reference, trace = None, None, None
     try:
         data = load_dataset(spec.dataset, data_path)
         reason = not_applicable_reason(get_backend(spec.backend.name), data)
         if reason:
             row.update(status="not_applicable", error=reason)
         else:
-            _run_backend(spec, data, row)
+            estimate = _run_backend(spec, data, row)
+            reference = data.reference
     except Exception as exc:  # recorded, never lost: the sweep goes on
         row.update(status="failed", error=f"{type(exc).__name__}: {exc}")
-        row["traceback"] = traceback.format_exc()
+        trace = traceback.format_exc()
     row["finished_at"] = now_iso()
-    write_run_dir(spec, row)
+    write_run_dir(spec, row, estimate, reference, trace)
     return row
 
 
-def _run_backend(spec: RunSpec, data: Log, row: dict[str, Any]) -> None:
+def _run_backend(spec: RunSpec, data: Log, row: dict[str, Any]) -> Estimate:
+    """Run, time and evaluate the backend, filling ``row``; return its estimate."""
     backend = make_backend(spec.backend.name, spec.backend.params)
     rng = np.random.default_rng(spec.seed)
     memory.reset_peak()
@@ -72,8 +75,7 @@ def _run_backend(spec: RunSpec, data: Log, row: dict[str, Any]) -> None:
     row["peak_rss_mb"] = memory.peak_rss_mb()
     row["metrics"] = evaluate_estimate(data, estimate, spec.metrics)
     row["status"] = "ok"
-    row["_estimate"] = estimate
-    row["_reference"] = data.reference
+    return estimate
 
 
 def blank_row(spec: RunSpec, started_at: str) -> dict[str, Any]:
@@ -85,7 +87,8 @@ def blank_row(spec: RunSpec, started_at: str) -> dict[str, Any]:
             "started_at": started_at, "finished_at": None}
 
 
-def write_run_dir(spec: RunSpec, row: dict[str, Any]) -> None:
+def write_run_dir(spec: RunSpec, row: dict[str, Any], estimate: Estimate | None = None,
+                  reference: Trajectory | None = None, trace: str | None = None) -> None:
     """Write the run folder atomically: build it beside, then rename into place.
 
     A folder holding a finished (``ok``) run is never replaced.
@@ -96,8 +99,6 @@ def write_run_dir(spec: RunSpec, row: dict[str, Any]) -> None:
     tmp = final.with_name(f".{final.name}.tmp-{os.getpid()}")
     shutil.rmtree(tmp, ignore_errors=True)
     tmp.mkdir(parents=True)
-    estimate, reference = row.pop("_estimate", None), row.pop("_reference", None)
-    trace = row.pop("traceback", None)
     _write_yaml(tmp / "config.yaml", {**spec.resolved_config(), "config_hash": spec.config_hash})
     _write_json(tmp / "manifest.json", manifest(row["started_at"]))
     _write_json(tmp / "metrics.json", row["metrics"])
