@@ -5,10 +5,13 @@ import json
 import numpy as np
 import pytest
 from pydantic import ValidationError
+from scipy.spatial import cKDTree
 
 import backends  # noqa: F401  (registers the built-in backends)
+import backends.pso_ga.backend as backend_module
 from backends.pso_ga import PsoGaBackend, PsoGaConfig
-from backends.pso_ga.backend import _Map, derived_bounds, global_search
+from backends.pso_ga.backend import (WindowObjectives, ObstacleMap, derived_bounds, global_search,
+                                    window_objectives_reference)
 from evaluation.ate import ate
 from toolkit import se2
 from toolkit.grid import prepare_beams
@@ -94,13 +97,13 @@ def test_global_search_returns_bounded_spread_errors(loop, local_run):
     inc = se2.between(poses[:-1], poses[1:])
     cfg = PsoGaConfig(generations=3, parts=4)
     beams = prepare_beams(loop.scans, beam_step=cfg.beam_step, range_cut=cfg.range_cut)
-    gmap = _Map([beams.local[k][beams.hit[k]] for k in range(len(loop))], cfg.resolution)
+    gmap = ObstacleMap([beams.local[k][beams.hit[k]] for k in range(len(loop))], cfg.resolution)
     for k in range(len(loop)):
         gmap.place(k, poses[k])
     errors, history = global_search(inc, poses, 100, 180, gmap, cfg, np.random.default_rng(0),
                                     None, 0.0)
     assert errors.shape == (80, 3)
-    assert len(history) == cfg.generations + 1 and np.all(np.isfinite(history))
+    assert np.shape(history) == (cfg.generations + 1, 2) and np.all(np.isfinite(history))
     # sigma = 0.25 * 20 steps, so no step gets more than its part's whole error
     assert np.all(np.abs(errors) <= [cfg.max_part_dx, cfg.max_part_dy, cfg.max_part_dtheta])
 
@@ -127,7 +130,7 @@ def test_loop_closure_global_search_beats_local_search_and_repeats(moderate):
 
 def test_incremental_old_map_matches_a_rebuild(loop, local_run):
     beams = prepare_beams(loop.scans, beam_step=2, range_cut=8.0)
-    gmap = _Map([beams.local[k][beams.hit[k]] for k in range(60)], 0.05)
+    gmap = ObstacleMap([beams.local[k][beams.hit[k]] for k in range(60)], 0.05)
     for k in range(60):
         gmap.place(k, local_run.trajectory.poses[k])
     gmap.old_map(20)
@@ -135,3 +138,26 @@ def test_incremental_old_map_matches_a_rebuild(loop, local_run):
     np.testing.assert_array_equal(fine, gmap.unique(0, 50)[0])
     gmap.place(10, local_run.trajectory.poses[10] + [0.5, 0.0, 0.0])  # invalidates the cache
     np.testing.assert_array_equal(gmap.old_map(50)[0], gmap.unique(0, 50)[0])
+
+
+@pytest.mark.parametrize("margin, max_cells", [(3.0, 1 << 23), (-4.0, 1 << 23), (3.0, 0)])
+def test_window_objectives_equal_the_definition(loop, local_run, monkeypatch, margin,
+                                                max_cells):
+    # the dense box of the kernel (whole window, mostly outside it, none) changes no count
+    monkeypatch.setattr(backend_module, "BOX_MARGIN", margin)
+    monkeypatch.setattr(backend_module, "BOX_MAX_CELLS", max_cells)
+    poses = local_run.trajectory.poses
+    beams = prepare_beams(loop.scans, beam_step=2, range_cut=8.0)
+    gmap = ObstacleMap([beams.local[k][beams.hit[k]] for k in range(len(loop))], 0.05)
+    for k in range(len(loop)):
+        gmap.place(k, poses[k])
+    s, k, old = 150, 230, 5
+    rng = np.random.default_rng(4)
+    cands = poses[None, s:k + 1] + rng.normal(0, [0.05, 0.05, 0.01], (6, k - s + 1, 3))
+    got = WindowObjectives(gmap, s, k, 0.5, 0.5, old)(cands)
+    fixed, counts = gmap.unique(0, s)
+    ref = np.concatenate(gmap.world[old - 2:old + 3])
+    want = [window_objectives_reference(c, s, gmap, fixed, int(counts.sum()), 0.5, 0.5,
+                                        (cKDTree(ref), k)) for c in cands]
+    np.testing.assert_allclose(got, want, rtol=1e-12)
+    assert len(np.unique(got[:, 0])) > 1 and np.all(got[:, 1] < 0)

@@ -4,6 +4,7 @@ import numpy as np
 import pytest
 
 from backends.pso_ga import local_search, loop_detector, operators, pareto, spreading
+from toolkit import se2
 from toolkit.grid.spec import GridSpec
 
 
@@ -33,7 +34,7 @@ def test_pso_at_rest_on_its_bests_does_not_move():
 def test_pso_search_finds_the_maximum_inside_the_cube():
     target = np.array([0.02, -0.01, 0.005])
     bounds = np.array([0.05, 0.05, 0.02])
-    best, f = local_search.pso_search(lambda q: -np.sum((q - target) ** 2), bounds,
+    best, f = local_search.pso_search(lambda q: -np.sum((q - target) ** 2, axis=1), bounds,
                                       np.random.default_rng(3), particles=10, iterations=40,
                                       w=0.5, c1=2.0, c2=2.0)
     np.testing.assert_allclose(best, target, atol=2e-3)
@@ -69,10 +70,44 @@ def test_step_score_prefers_the_true_correction():
     local = wall - [0.0, 0.0]
     score = local_search.step_score("eq1", np.array([-0.25, 0, 0]), increment - [0.1, 0, 0],
                                     local, keys, counts, 0.05)
-    assert score(np.array([0.1, 0.0, 0.0])) > score(np.zeros(3))
+    better, worse = score(np.array([[0.1, 0.0, 0.0], [0.0, 0.0, 0.0]]))
+    assert better > worse
+
+
+@pytest.mark.parametrize("kind, window", [("eq1", False), ("eq2", False), ("eq1", True),
+                                          ("eq2", True)])
+def test_batch_step_score_equals_the_definitions(kind, window):
+    rng = np.random.default_rng(7)
+    world = rng.uniform(-3, 3, (300, 2))
+    keys, counts = np.unique(local_search.cell_keys(world, 0.05), return_counts=True)
+    hits = rng.uniform(-2, 2, (80, 2))
+    prev, inc = np.array([0.1, -0.2, 0.3]), np.array([0.2, 0.05, 0.1])
+    deltas = rng.uniform(-0.05, 0.05, (12, 3))
+    got = local_search.step_score(kind, prev, inc, hits, keys, counts, 0.05, window)(deltas)
+    rows, cols = local_search.split_keys(keys)
+    fn = local_search.eq1_score if kind == "eq1" else local_search.eq2_score
+    want = []
+    for d in deltas:
+        scan = local_search.cell_keys(se2.transform_points(se2.compose(prev, inc + d), hits), 0.05)
+        r, c = local_search.split_keys(scan)
+        inside = ((rows >= r.min()) & (rows <= r.max()) & (cols >= c.min()) & (cols <= c.max())
+                  if window else np.ones(len(keys), bool))
+        want.append(fn(keys[inside], counts[inside], scan))
+    np.testing.assert_allclose(got, want, rtol=1e-12)
 
 
 # --- Spreading (Eq. 5) ---------------------------------------------------------------------
+
+def test_population_spread_equals_spread_per_chromosome():
+    rng = np.random.default_rng(5)
+    bounds = spreading.chromosome_bounds(7, np.array([0.3, 0.3, 0.08]), 57 / 7)
+    pop = spreading.random_chromosomes(6, bounds, rng)
+    sigma = np.array([2.0, 1.5, 3.0])
+    batch = spreading.spread_population(pop, 57, sigma)
+    assert batch.shape == (6, 57, 3)
+    for c, e in zip(pop, batch):
+        np.testing.assert_allclose(e, spreading.spread(c, 57, sigma), atol=1e-15)
+
 
 def test_gaussian_weights_are_eq_5():
     h = np.arange(5.0)
@@ -250,8 +285,8 @@ def test_scan_window_restricts_the_map_part_to_the_scans_box():
     keys, counts = np.unique(local_search.cell_keys(np.vstack([far, wall]), 0.05),
                              return_counts=True)
     args = (np.zeros(3), np.zeros(3), wall, keys, counts, 0.05)
-    whole = local_search.step_score("eq1", *args)(np.zeros(3))
-    window = local_search.step_score("eq1", *args, scan_window=True)(np.zeros(3))
+    whole = local_search.step_score("eq1", *args)(np.zeros((1, 3)))[0]
+    window = local_search.step_score("eq1", *args, scan_window=True)(np.zeros((1, 3)))[0]
     assert whole == window - 1  # the far cell lies outside the scan's box
     rows, cols = local_search.split_keys(keys)
     np.testing.assert_array_equal(rows * 2**32 + cols, keys)

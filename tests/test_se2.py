@@ -57,3 +57,13 @@ def test_transform_points():
     pose = np.array([1.0, 2.0, np.pi / 2])
     out = se2.transform_points(pose, np.array([[1.0, 0.0]]))
     np.testing.assert_allclose(out, [[1.0, 3.0]], atol=1e-12)
+
+
+def test_chain_batches_over_leading_axes():
+    rng = np.random.default_rng(0)
+    inc, start = rng.normal(size=(4, 30, 3)), rng.normal(size=3)
+    batch = se2.chain(start, inc)
+    assert batch.shape == (4, 31, 3)
+    for i in range(4):
+        np.testing.assert_allclose(batch[i], se2.chain(start, inc[i]), atol=1e-12)
+        np.testing.assert_allclose(batch[i, 1:], se2.compose(batch[i, :-1], inc[i]), atol=1e-9)

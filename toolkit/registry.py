@@ -13,7 +13,8 @@ from __future__ import annotations
 
 import difflib
 import logging
-from collections.abc import Iterable
+from collections.abc import Callable, Iterable
+from typing import Any
 from importlib.metadata import entry_points
 
 from toolkit.backend import NEEDS, Backend, BackendConfig
@@ -24,6 +25,7 @@ log = logging.getLogger(__name__)
 ENTRY_POINT_GROUP = "slamkit.backends"
 
 _REGISTRY: dict[str, type[Backend]] = {}
+_BENCHMARKS: dict[str, tuple[str, Callable[[], dict[str, Any]]]] = {}
 _ENTRY_POINTS_LOADED = False
 
 
@@ -54,6 +56,28 @@ def register_backend(
         return cls
 
     return decorate
+
+
+def register_benchmark(name: str, description: str):
+    """Decorator that registers a backend's benchmark for ``slamkit bench NAME``.
+
+    The decorated function takes no arguments and returns a dict of figures (absolute
+    figures, and the ratio to a reference implementation where one runs here).
+    """
+
+    def decorate(fn: Callable[[], dict[str, Any]]) -> Callable[[], dict[str, Any]]:
+        if name in _BENCHMARKS and _BENCHMARKS[name][1] is not fn:
+            raise ValueError(f"benchmark name {name!r} is already registered")
+        _BENCHMARKS[name] = (description, fn)
+        return fn
+
+    return decorate
+
+
+def available_benchmarks() -> dict[str, tuple[str, Callable[[], dict[str, Any]]]]:
+    """Benchmarks registered by backends, ``name -> (description, function)``."""
+    load_entry_points()
+    return dict(sorted(_BENCHMARKS.items()))
 
 
 def load_entry_points() -> None:
@@ -102,8 +126,10 @@ def make_backend(name: str, params: dict | None = None) -> Backend:
 __all__ = [
     "ENTRY_POINT_GROUP",
     "available_backends",
+    "available_benchmarks",
     "get_backend",
     "load_entry_points",
     "make_backend",
     "register_backend",
+    "register_benchmark",
 ]

@@ -83,31 +83,34 @@ def between(a: np.ndarray, b: np.ndarray) -> np.ndarray:
 def chain(start: np.ndarray, increments: np.ndarray) -> np.ndarray:
     """Chain ``N`` increments from a start pose into ``N + 1`` absolute poses.
 
-    Sequential by nature; the loop runs over numpy rows, fast enough for 10^5 steps.
+    Vectorised by cumulative sums (heading first, then the rotated steps), also over any
+    leading batch axes, e.g. a whole population of candidate trajectories at once.
 
     Parameters
     ----------
-    start : ndarray, shape (3,)
-        Pose of step 0.
-    increments : ndarray, shape (N, 3)
-        ``increments[k]`` is the motion from step ``k`` to ``k + 1`` in the frame of step ``k``.
+    start : ndarray, shape (3,) or (..., 3)
+        Pose of step 0 (broadcast against the batch axes of ``increments``).
+    increments : ndarray, shape (N, 3) or (..., N, 3)
+        ``increments[..., k, :]`` is the motion from step ``k`` to ``k + 1`` in the frame of
+        step ``k``.
 
     Returns
     -------
-    ndarray, shape (N + 1, 3)
+    ndarray, shape (N + 1, 3) or (..., N + 1, 3)
     """
-    increments = np.asarray(increments, dtype=float).reshape(-1, 3)
-    poses = np.empty((len(increments) + 1, 3))
-    poses[0] = start
-    # Heading is a cumulative sum; positions follow by rotating each step into the world.
-    theta = np.concatenate([[start[2]], start[2] + np.cumsum(increments[:, 2])])
-    c, s = np.cos(theta[:-1]), np.sin(theta[:-1])
-    dx = c * increments[:, 0] - s * increments[:, 1]
-    dy = s * increments[:, 0] + c * increments[:, 1]
-    poses[1:, 0] = start[0] + np.cumsum(dx)
-    poses[1:, 1] = start[1] + np.cumsum(dy)
-    poses[:, 2] = wrap_angle(theta)
-    return poses
+    increments = np.asarray(increments, dtype=float)
+    if increments.ndim < 2:
+        increments = increments.reshape(-1, 3)
+    start = np.broadcast_to(np.asarray(start, dtype=float),
+                            increments.shape[:-2] + (3,))[..., None, :]
+    theta = np.concatenate([start[..., 2], start[..., 2] + np.cumsum(increments[..., 2], -1)],
+                           axis=-1)
+    c, s = np.cos(theta[..., :-1]), np.sin(theta[..., :-1])
+    dx = c * increments[..., 0] - s * increments[..., 1]
+    dy = s * increments[..., 0] + c * increments[..., 1]
+    x = np.concatenate([start[..., 0], start[..., 0] + np.cumsum(dx, -1)], axis=-1)
+    y = np.concatenate([start[..., 1], start[..., 1] + np.cumsum(dy, -1)], axis=-1)
+    return np.stack([x, y, wrap_angle(theta)], axis=-1)
 
 
 def to_matrix(a: np.ndarray) -> np.ndarray:

@@ -243,6 +243,23 @@ class Log:
     def __len__(self) -> int:
         return len(self.stamps)
 
+    def head(self, n: int) -> Log:
+        """The first ``n`` steps (all of them if ``n >= len(self)``), sharing no arrays."""
+        n = max(1, min(int(n), len(self)))
+        lm = self.landmarks
+        if lm is not None:
+            keep = lm.step < n
+            lm = LandmarkObservations(lm.step[keep], lm.ranges[keep], lm.bearings[keep],
+                                      lm.ids[keep], lm.covariance[keep])
+        scans = self.scans
+        if scans is not None:
+            scans = Scans(scans.ranges[:n].copy(), scans.angles.copy(), scans.max_range)
+        ref = self.reference
+        if ref is not None:
+            ref = Trajectory(ref.stamps[:n].copy(), ref.poses[:n].copy())
+        return Log(self.stamps[:n].copy(), self.odometry[:n - 1].copy(), self.metadata, scans,
+                   lm, ref, self.initial_pose.copy())
+
     def dead_reckoning(self) -> Trajectory:
         """The odometry increments chained from :attr:`initial_pose`."""
         return Trajectory.from_increments(self.stamps, self.odometry, self.initial_pose)

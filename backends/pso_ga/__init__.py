@@ -7,5 +7,6 @@ Gaussian-spread part errors when a loop is detected (section 3.2).
 
 from backends.pso_ga.backend import PsoGaBackend
 from backends.pso_ga.config import PsoGaConfig
+from backends.pso_ga import benchmark  # noqa: F401  (registers `bench pso-ga`)
 
 __all__ = ["PsoGaBackend", "PsoGaConfig"]

@@ -16,7 +16,7 @@ import time
 import numpy as np
 from scipy.spatial import cKDTree
 
-from backends.pso_ga import local_search, loop_detector, operators, pareto, spreading
+from backends.pso_ga import kernels, local_search, loop_detector, operators, pareto, spreading
 from backends.pso_ga.config import PsoGaConfig
 from toolkit import se2
 from toolkit.backend import Backend, Estimate, Progress
@@ -36,7 +36,7 @@ def derived_bounds(odometry: np.ndarray, cfg: PsoGaConfig) -> np.ndarray:
     return np.array([cfg.max_dx or trans, cfg.max_dy or trans, cfg.max_dtheta or turn])
 
 
-class _Map:
+class ObstacleMap:
     """Per-step hits (robot frame) and their world points and cell keys at the current poses."""
 
     def __init__(self, hits_local: list[np.ndarray], resolution: float):
@@ -53,16 +53,20 @@ class _Map:
 
     def old_map(self, end: int) -> tuple[np.ndarray, np.ndarray]:
         """Sorted fine and coarse (:data:`~.loop_detector.COARSE_CELL`) keys of the obstacles
-        of steps ``0 .. end - 1``, grown incrementally from the last call."""
+        of steps ``0 .. end - 1``: rebuilt in one sort after a pose before ``end`` moved, else
+        grown from the last call by inserting only the keys it lacked."""
         done, fine, coarse = self._old
-        if end < done:
-            done, fine, coarse = 0, np.empty(0, np.int64), np.empty(0, np.int64)
-        for j in range(done, end):
-            fine = np.union1d(fine, self.keys[j])
-            coarse = np.union1d(coarse, local_search.cell_keys(self.world[j],
-                                                               loop_detector.COARSE_CELL))
-        self._old = (max(end, done), fine, coarse)
+        if end < done or done == 0:
+            fine, coarse = self.unique(0, end)[0], self._coarse(0, end)
+        else:
+            fine = _insert_sorted(fine, self.unique(done, end)[0])
+            coarse = _insert_sorted(coarse, self._coarse(done, end))
+        self._old = (end, fine, coarse)
         return fine, coarse
+
+    def _coarse(self, lo: int, hi: int) -> np.ndarray:
+        pts = np.concatenate(self.world[lo:hi] + [np.empty((0, 2))])
+        return np.unique(local_search.cell_keys(pts, loop_detector.COARSE_CELL))
 
     def unique(self, lo: int, hi: int) -> tuple[np.ndarray, np.ndarray]:
         """Sorted occupied keys and their counts over steps ``lo .. hi - 1``."""
@@ -70,9 +74,45 @@ class _Map:
         return np.unique(keys, return_counts=True)
 
 
-def global_objectives(cand_poses: np.ndarray, s: int, gmap: _Map, fixed: np.ndarray,
-                      fixed_hits: int, w1: float, w2: float, loop: tuple | None) -> np.ndarray:
-    """``(Eq. 6, Eq. 7)`` of candidate poses of steps ``s .. k`` (both to maximise).
+def _insert_sorted(sorted_keys: np.ndarray, unique_keys: np.ndarray) -> np.ndarray:
+    """The union of two sorted unique key arrays, in O(len) without re-sorting the first."""
+    new = unique_keys[~loop_detector.in_sorted(sorted_keys, unique_keys)]
+    return np.insert(sorted_keys, np.searchsorted(sorted_keys, new), new)
+
+
+#: Margin around the window's current obstacles of the dense cell mask of
+#: :func:`~.kernels.window_cells`, metres, and the mask's largest size, cells.
+BOX_MARGIN, BOX_MAX_CELLS = 3.0, 1 << 23
+
+
+def _dense_box(points: np.ndarray, fixed: np.ndarray,
+               resolution: float) -> tuple[np.ndarray, np.ndarray]:
+    """``(row0, col0, H, W)`` of a box around ``points`` (N, 2) plus :data:`BOX_MARGIN`, and
+    the row-major uint8 mask of the ``fixed`` keys inside it (an empty box if none fits)."""
+    if len(points) == 0:
+        return np.array([0, 0, 0, 0], np.int64), np.zeros(0, np.uint8)
+    lo = local_search.split_keys(local_search.cell_keys(points.min(axis=0) - BOX_MARGIN,
+                                                        resolution))
+    hi = local_search.split_keys(local_search.cell_keys(points.max(axis=0) + BOX_MARGIN,
+                                                        resolution))
+    height, width = int(hi[0] - lo[0]) + 1, int(hi[1] - lo[1]) + 1
+    if height * width > BOX_MAX_CELLS:
+        return np.array([0, 0, 0, 0], np.int64), np.zeros(0, np.uint8)
+    mask = np.zeros(height * width, np.uint8)
+    rows, cols = local_search.split_keys(fixed)
+    r, c = rows - lo[0], cols - lo[1]
+    inside = (r >= 0) & (r < height) & (c >= 0) & (c < width)
+    mask[r[inside] * width + c[inside]] = 1
+    return np.array([lo[0], lo[1], height, width], np.int64), mask
+
+
+def window_objectives_reference(cand_poses: np.ndarray, s: int, gmap: ObstacleMap,
+                                fixed: np.ndarray, fixed_hits: int, w1: float, w2: float,
+                                loop: tuple | None) -> np.ndarray:
+    """``(Eq. 6, Eq. 7)`` of one candidate's poses of steps ``s .. k`` (both to maximise).
+
+    The definition, one candidate at a time; :class:`WindowObjectives` computes the same for
+    a whole generation with :func:`~.kernels.window_cells`.
 
     Eq. 6: observations per occupied cell of the whole map. Eq. 7: ``-W1`` (path cells on
     obstacle cells) ``- W2`` (mean nearest-neighbour distance, capped at 1 m, from the
@@ -96,7 +136,60 @@ def global_objectives(cand_poses: np.ndarray, s: int, gmap: _Map, fixed: np.ndar
     return np.array([eq6, eq7])
 
 
-def global_search(increments: np.ndarray, poses: np.ndarray, s: int, k: int, gmap: _Map,
+class WindowObjectives:
+    """``(Eq. 6, Eq. 7)`` of candidate trajectories of the window ``s .. k`` (3.2.3).
+
+    Eq. 6: observations per occupied cell of the whole map (steps before ``s`` fixed, the
+    window's scans at the candidate poses). Eq. 7: ``-W1`` (distinct path cells on obstacle
+    cells) ``- W2`` (mean nearest-neighbour distance, capped at 1 m, from the current scan to
+    the old scans around the loop's old step). Both are maximised.
+
+    Parameters
+    ----------
+    gmap : ObstacleMap
+        The obstacle map; steps ``0 .. s - 1`` are read at their current poses.
+    s, k : int
+        First and last step of the window (the candidate poses are of ``s .. k``).
+    w1, w2 : float
+        Eq. 7 weights.
+    old_step : int or None
+        The loop's old step; None (or ``w2 == 0``) drops the W2 term.
+    """
+
+    def __init__(self, gmap: ObstacleMap, s: int, k: int, w1: float, w2: float,
+                 old_step: int | None):
+        self.fixed, counts = gmap.unique(0, s)
+        hits = gmap.hits_local[s:k + 1]
+        self.hits = np.ascontiguousarray(np.concatenate(hits + [np.empty((0, 2))]))
+        self.owner = np.repeat(np.arange(len(hits), dtype=np.int64), [len(h) for h in hits])
+        self.total_hits = int(counts.sum()) + len(self.hits)
+        self.inv_res, self.w1, self.w2 = 1.0 / gmap.resolution, w1, w2
+        self.box, self.fixed_in_box = _dense_box(
+            np.concatenate(gmap.world[s:k + 1] + [np.empty((0, 2))]), self.fixed, gmap.resolution)
+        self.current = gmap.hits_local[k]
+        self.tree = None
+        if old_step is not None and w2 > 0 and len(self.current):
+            ref = np.concatenate(gmap.world[max(old_step - 2, 0):old_step + 3])
+            self.tree = cKDTree(ref) if len(ref) else None
+
+    def __call__(self, poses: np.ndarray) -> np.ndarray:
+        """Objectives (P, 2) of candidate poses (P, k - s + 1, 3)."""
+        new, conflicts = kernels.window_cells(np.ascontiguousarray(poses), self.hits,
+                                              self.owner, self.fixed, self.fixed_in_box,
+                                              self.box, self.inv_res)
+        eq6 = self.total_hits / np.maximum(len(self.fixed) + new, 1)
+        eq7 = -self.w1 * conflicts.astype(float)
+        if self.tree is not None:
+            c, s = np.cos(poses[:, -1, 2]), np.sin(poses[:, -1, 2])
+            x, y = self.current[:, 0], self.current[:, 1]
+            pts = np.stack([poses[:, -1, 0, None] + c[:, None] * x - s[:, None] * y,
+                            poses[:, -1, 1, None] + s[:, None] * x + c[:, None] * y], axis=-1)
+            dist = np.minimum(self.tree.query(pts.reshape(-1, 2))[0], 1.0)
+            eq7 -= self.w2 * dist.reshape(len(poses), -1).mean(axis=1)
+        return np.column_stack([eq6, eq7])
+
+
+def global_search(increments: np.ndarray, poses: np.ndarray, s: int, k: int, gmap: ObstacleMap,
                   cfg: PsoGaConfig, rng: np.random.Generator, old_step: int | None,
                   w2: float) -> tuple[np.ndarray, list[float]]:
     """The GA of section 3.2 over increments ``s .. k - 1`` (M = k - s steps, L parts).
@@ -110,8 +203,10 @@ def global_search(increments: np.ndarray, poses: np.ndarray, s: int, k: int, gma
     -------
     errors : ndarray, shape (M, 3)
         Eq. 5 errors of the best chromosome, to add to the increments (m, m, rad).
-    history : list of float
-        Best Eq. 6 of the population, initial one included, per generation.
+    history : list of [float, float]
+        Best Eq. 6 and best Eq. 7 of the population (each the maximum over the population,
+        not necessarily of one individual), initial population included, per generation:
+        the curves of the paper's Fig. 11.
     """
     m = k - s
     parts = min(cfg.parts, m)
@@ -119,22 +214,16 @@ def global_search(increments: np.ndarray, poses: np.ndarray, s: int, k: int, gma
     sigma = np.full(3, cfg.sigma_fraction * part_len)
     max_err = np.array([cfg.max_part_dx, cfg.max_part_dy, cfg.max_part_dtheta])
     bounds = spreading.chromosome_bounds(parts, max_err, part_len)
-    fixed, counts = gmap.unique(0, s)  # steps s .. k are the candidate's
-    fixed_hits = int(counts.sum())
-    loop = None
-    if old_step is not None:
-        ref = np.concatenate(gmap.world[max(old_step - 2, 0):old_step + 3])
-        loop = (cKDTree(ref), k) if len(ref) else None
+    objectives = WindowObjectives(gmap, s, k, cfg.w1, w2, old_step)
 
     def evaluate(pop: np.ndarray) -> np.ndarray:
-        return np.array([global_objectives(
-            spreading.corrected_poses(poses[s], increments[s:k], spreading.spread(c, m, sigma)),
-            s, gmap, fixed, fixed_hits, cfg.w1, w2, loop) for c in pop])
+        errors = spreading.spread_population(pop, m, sigma)
+        return objectives(se2.chain(poses[s], increments[None, s:k] + errors))
 
     pop = spreading.random_chromosomes(cfg.population, bounds, rng)
     pop[0, spreading.ERROR_ROWS] = 0.0  # the current estimate (not in the paper)
     obj = evaluate(pop)
-    history = [float(obj[:, 0].max())]
+    history = [obj.max(axis=0).tolist()]
     lam = cfg.population * cfg.offspring_per_parent
     for gen in range(cfg.generations):
         off = operators.make_offspring(
@@ -147,7 +236,7 @@ def global_search(increments: np.ndarray, poses: np.ndarray, s: int, k: int, gma
                                             cfg.tournament_size, cfg.offspring_share, rng)
         pop = np.concatenate([pop[ip], off[io]])
         obj = np.vstack([obj[ip], off_obj[io]])
-        history.append(float(obj[:, 0].max()))
+        history.append(obj.max(axis=0).tolist())
         if np.var(pareto.scalar_order(obj, "weighted_sum")) < cfg.variance_threshold:
             break
     best = pop[int(np.argmin(pareto.scalar_order(obj, cfg.combine)))]
@@ -161,8 +250,8 @@ class PsoGaBackend(Backend):
     def run(self, log: Log, rng: np.random.Generator, progress: Progress | None = None) -> Estimate:
         """Process the log step by step; diagnostics: ``bounds``, ``local_scores``,
         ``loops`` (``[step, old_step, footprint, match]``), ``global_runs``
-        (``[step, window_start, forced]``), ``global_fitness`` (best Eq. 6 per generation,
-        per run), ``seconds``, ``config``."""
+        (``[step, window_start, forced]``), ``global_fitness`` (best Eq. 6 and Eq. 7 per
+        generation, per run), ``seconds``, ``config``."""
         cfg = self.config
         if log.scans is None:
             raise NotApplicableError("pso-ga needs laser scans")
@@ -172,7 +261,7 @@ class PsoGaBackend(Backend):
 
         started = time.perf_counter()
         beams = prepare_beams(log.scans, beam_step=cfg.beam_step, range_cut=cfg.range_cut)
-        gmap = _Map([beams.local[k][beams.hit[k]] for k in range(len(log))], cfg.resolution)
+        gmap = ObstacleMap([beams.local[k][beams.hit[k]] for k in range(len(log))], cfg.resolution)
         bounds = derived_bounds(log.odometry, cfg)
         n = len(log)
         inc = log.odometry.copy()

@@ -11,6 +11,7 @@ from __future__ import annotations
 
 import numpy as np
 
+from backends.pso_ga import kernels
 from toolkit import se2
 from toolkit.grid.spec import lattice_index
 
@@ -103,7 +104,7 @@ def pso_search(score, bounds: np.ndarray, rng: np.random.Generator, *, particles
     Parameters
     ----------
     score : callable
-        ``score(p (D,)) -> float``, higher is better.
+        ``score(p (P, D)) -> (P,)``: the scores of ``P`` positions at once, higher is better.
     bounds : ndarray, shape (D,)
         Half-widths of the cube.
 
@@ -115,7 +116,7 @@ def pso_search(score, bounds: np.ndarray, rng: np.random.Generator, *, particles
     if zero_particle:
         p[0] = 0.0
     v = np.zeros_like(p)
-    f = np.array([score(q) for q in p])
+    f = score(p)
     pbest, pbest_f = p.copy(), f.copy()
     g = int(np.argmax(f))
     for _ in range(iterations):
@@ -123,7 +124,7 @@ def pso_search(score, bounds: np.ndarray, rng: np.random.Generator, *, particles
         out = np.abs(p) > bounds
         p = np.clip(p, -bounds, bounds)
         v[out] = 0.0
-        f = np.array([score(q) for q in p])
+        f = score(p)
         better = f > pbest_f
         pbest[better], pbest_f[better] = p[better], f[better]
         g = int(np.argmax(pbest_f))
@@ -139,7 +140,10 @@ def split_keys(keys: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
 def step_score(kind: str, prev_pose: np.ndarray, increment: np.ndarray, hits_local: np.ndarray,
                map_keys: np.ndarray, map_counts: np.ndarray, resolution: float,
                scan_window: bool = False):
-    """The score of a correction ``p`` of ``increment``: the scan at ``prev ⊕ (u + p)``.
+    """The score of corrections ``p`` of ``increment``: the scan at ``prev ⊕ (u + p)``.
+
+    Scores every candidate of a PSO iteration in one :func:`~.kernels.local_cells` call;
+    the values equal :func:`eq1_score` / :func:`eq2_score` of each candidate's cell keys.
 
     Parameters
     ----------
@@ -157,18 +161,19 @@ def step_score(kind: str, prev_pose: np.ndarray, increment: np.ndarray, hits_loc
 
     Returns
     -------
-    callable ``score(p (3,)) -> float``
+    callable ``score(p (P, 3)) -> (P,)``
     """
-    fn = eq1_score if kind == "eq1" else eq2_score
     rows, cols = split_keys(map_keys)
+    hits = np.ascontiguousarray(hits_local, dtype=float)
+    counts = np.asarray(map_counts, dtype=np.int64)
 
-    def score(p: np.ndarray) -> float:
-        pose = se2.compose(prev_pose, increment + p)
-        keys = cell_keys(se2.transform_points(pose, hits_local), resolution)
-        if not scan_window or len(keys) == 0:
-            return fn(map_keys, map_counts, keys)
-        r, c = split_keys(keys)
-        inside = (rows >= r.min()) & (rows <= r.max()) & (cols >= c.min()) & (cols <= c.max())
-        return fn(map_keys[inside], map_counts[inside], keys)
+    def score(p: np.ndarray) -> np.ndarray:
+        poses = se2.compose(prev_pose[None, :], increment[None, :] + p)
+        cells, obs, new = kernels.local_cells(poses, hits, map_keys, rows, cols, counts,
+                                              1.0 / resolution, scan_window)
+        if kind == "eq1":
+            return -(cells + new).astype(float)
+        total = cells + new
+        return np.where(total > 0, (obs + len(hits)) / np.maximum(total, 1), 0.0)
 
     return score

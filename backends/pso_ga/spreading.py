@@ -58,6 +58,18 @@ def spread(chromosome: np.ndarray, m: int, sigma: np.ndarray) -> np.ndarray:
     return out
 
 
+def spread_population(population: np.ndarray, m: int, sigma: np.ndarray) -> np.ndarray:
+    """:func:`spread` of every chromosome of a population at once: (P, 6, L) -> (P, M, 3)."""
+    bounds = part_bounds(m, population.shape[2])
+    part = np.repeat(np.arange(len(bounds) - 1), np.diff(bounds))  # part of each step
+    h = np.arange(m) - bounds[part]  # index of each step inside its part
+    d = population[:, list(ERROR_ROWS)][:, :, part]  # (P, 3, M)
+    mu = population[:, list(MEAN_ROWS)][:, :, part]
+    s = np.asarray(sigma, dtype=float)[None, :, None]
+    w = np.exp(-((h[None, None, :] - mu) ** 2) / (2.0 * s * s)) / (s * np.sqrt(2.0 * np.pi))
+    return np.transpose(d * w, (0, 2, 1))
+
+
 def chromosome_bounds(parts: int, max_error: np.ndarray, part_length: float) -> np.ndarray:
     """Per-gene ``(low, high)`` ranges, shape (2, 6, L) (3.2.2): errors in ``±max_error``,
     means in ``[0, part_length]``."""
@@ -72,8 +84,3 @@ def chromosome_bounds(parts: int, max_error: np.ndarray, part_length: float) -> 
 def random_chromosomes(n: int, bounds: np.ndarray, rng: np.random.Generator) -> np.ndarray:
     """Initial population (3.2.2): uniform between the min and max of each gene, (n, 6, L)."""
     return rng.uniform(bounds[0], bounds[1], size=(n,) + bounds.shape[1:])
-
-
-def corrected_poses(start: np.ndarray, increments: np.ndarray, errors: np.ndarray) -> np.ndarray:
-    """Chain ``increments + errors`` (both (M, 3)) from ``start``: poses (M + 1, 3)."""
-    return se2.chain(start, increments + errors)
