@@ -13,6 +13,7 @@ from typing import Any, Callable
 import numpy as np
 
 from evaluation.ate import ate
+from toolkit.registry import register_benchmark
 from toolkit.types import Trajectory
 
 logger = logging.getLogger(__name__)
@@ -85,6 +86,7 @@ def _evo_ms(reference: Trajectory, estimate: Trajectory, repeats: int) -> float 
     return _median_ms(run, repeats, setup=lambda: (to_evo(estimate),))
 
 
+@register_benchmark("ate", "ATE (SE(2)-aligned) of 100,000 poses; ratio to evo's APE")
 def bench_ate(n_poses: int = 100_000, repeats: int = 20, seed: int = 0) -> dict[str, Any]:
     """Time our ATE (SE(2) alignment + statistics) and evo's APE on one random pair.
 

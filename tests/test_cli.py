@@ -177,6 +177,16 @@ def test_bench_ate_json_and_unknown_benchmark():
     _one_line_error(slamkit("bench", "atee"), "did you mean 'ate'")
 
 
+def test_bench_takes_parameters_and_lists_benchmarks():
+    proc = slamkit("bench", "ate", "-p", "n_poses=2000", "-p", "repeats=2", "--format", "json")
+    assert proc.returncode == 0, proc.stderr
+    assert json.loads(proc.stdout)["n_poses"] == 2000
+    _one_line_error(slamkit("bench", "ate", "-p", "n_pose=5"), "did you mean 'n_poses'")
+    _one_line_error(slamkit("bench", "ate", "-p", "n_poses"), "not NAME=VALUE")
+    listed = {d["name"] for d in json.loads(slamkit("bench", "--format", "json").stdout)}
+    assert {"ate", "fitness", "scanmatch", "pso-ga", "kiss-icp"} <= listed
+
+
 def test_version_and_listings():
     assert slamkit("--version").stdout.startswith("slamkit ")
     names = {d["name"] for d in json.loads(slamkit("datasets", "--format", "json").stdout)}

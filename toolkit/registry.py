@@ -25,7 +25,7 @@ log = logging.getLogger(__name__)
 ENTRY_POINT_GROUP = "slamkit.backends"
 
 _REGISTRY: dict[str, type[Backend]] = {}
-_BENCHMARKS: dict[str, tuple[str, Callable[[], dict[str, Any]]]] = {}
+_BENCHMARKS: dict[str, tuple[str, Callable[..., dict[str, Any]]]] = {}
 _ENTRY_POINTS_LOADED = False
 
 
@@ -61,11 +61,12 @@ def register_backend(
 def register_benchmark(name: str, description: str):
     """Decorator that registers a backend's benchmark for ``slamkit bench NAME``.
 
-    The decorated function takes no arguments and returns a dict of figures (absolute
-    figures, and the ratio to a reference implementation where one runs here).
+    The decorated function runs with no arguments (every parameter has a default; ``slamkit
+    bench NAME -p key=value`` sets them) and returns a dict of figures: absolute figures, and
+    the ratio to a reference implementation where one runs here.
     """
 
-    def decorate(fn: Callable[[], dict[str, Any]]) -> Callable[[], dict[str, Any]]:
+    def decorate(fn: Callable[..., dict[str, Any]]) -> Callable[..., dict[str, Any]]:
         if name in _BENCHMARKS and _BENCHMARKS[name][1] is not fn:
             raise ValueError(f"benchmark name {name!r} is already registered")
         _BENCHMARKS[name] = (description, fn)
@@ -74,7 +75,7 @@ def register_benchmark(name: str, description: str):
     return decorate
 
 
-def available_benchmarks() -> dict[str, tuple[str, Callable[[], dict[str, Any]]]]:
+def available_benchmarks() -> dict[str, tuple[str, Callable[..., dict[str, Any]]]]:
     """Benchmarks registered by backends, ``name -> (description, function)``."""
     load_entry_points()
     return dict(sorted(_BENCHMARKS.items()))

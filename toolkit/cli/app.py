@@ -125,13 +125,23 @@ def evaluate(
 
 @app.command()
 def bench(
-    name: str = typer.Argument(..., help="Benchmark name (see `slamkit bench --list`)."),
+    name: Optional[str] = typer.Argument(None, help="Benchmark name; leave out to list them."),
+    params: list[str] = typer.Option(
+        [], "--param", "-p", help="A benchmark argument, NAME=VALUE (VALUE read as YAML), e.g. "
+        "-p log=aces -p particles=30. Repeatable."),
     fmt: Format = typer.Option(Format.table, "--format", help=FORMAT_HELP),
 ) -> None:
     """Run a named benchmark and print its absolute figures (and ratio to a reference)."""
-    from toolkit.runner.benchmarks import get_benchmark
+    from toolkit.runner.benchmarks import all_benchmarks, get_benchmark, parse_params
 
-    typer.echo(render_mapping({"benchmark": name, **get_benchmark(name).run()}, fmt))
+    if name is None:
+        typer.echo(render_records([{"name": b.name, "description": b.description}
+                                   for b in sorted(all_benchmarks().values(),
+                                                   key=lambda b: b.name)], fmt))
+        return
+    benchmark = get_benchmark(name)
+    kwargs = parse_params(benchmark, params)
+    typer.echo(render_mapping({"benchmark": name, **benchmark.run(**kwargs)}, fmt))
 
 
 @app.command()

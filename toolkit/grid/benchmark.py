@@ -36,6 +36,7 @@ from toolkit.grid.evaluator import FitnessEvaluator
 from toolkit.grid.fitness import FitnessResult, grid_counts
 from toolkit.grid.spec import GridSpec
 from toolkit.io import read_carmen
+from toolkit.registry import register_benchmark
 
 logger = logging.getLogger(__name__)
 
@@ -109,6 +110,8 @@ def _warm_up(beams: Beams, population: np.ndarray) -> None:
     _plain(population[:1, :2], small, FitnessEvaluator(small).reserve(population[:1, :2]))
 
 
+@register_benchmark("fitness", "Duckett fitness of 50 candidate trajectories, freiburg-079; "
+                    "ratio to a plain numba Bresenham")
 def bench_fitness(population: int = 50, repeats: int = 3, seed: int = 0) -> dict[str, Any]:
     """Time the Duckett fitness of ``population`` candidates for freiburg-079.
 

@@ -12,7 +12,7 @@ from collections.abc import Callable
 from dataclasses import dataclass
 from typing import Any
 
-from toolkit.errors import UnknownNameError
+from toolkit.errors import ConfigError, UnknownNameError
 
 
 @dataclass(frozen=True)
@@ -21,43 +21,52 @@ class Benchmark:
 
     name: str
     description: str
-    run: Callable[[], dict[str, Any]]
+    run: Callable[..., dict[str, Any]]
 
 
-def _bench_ate() -> dict[str, Any]:
-    from evaluation.benchmark import bench_ate
-
-    return bench_ate()
-
-
-def _bench_fitness() -> dict[str, Any]:
-    from toolkit.grid.benchmark import bench_fitness
-
-    return bench_fitness()
-
-
-def _bench_scanmatch() -> dict[str, Any]:
-    from toolkit.scanmatch import bench_scanmatch
-
-    return bench_scanmatch()
-
-
-BENCHMARKS: dict[str, Benchmark] = {
-    "ate": Benchmark("ate", "ATE (SE(2)-aligned) of 100,000 poses; ratio to evo's APE", _bench_ate),
-    "fitness": Benchmark("fitness", "Duckett fitness of 50 candidate trajectories, freiburg-079; "
-                         "ratio to a plain numba Bresenham", _bench_fitness),
-    "scanmatch": Benchmark("scanmatch", "correlative + ICP matches per second, consecutive intel "
-                           "scans with the odometry as guess", _bench_scanmatch),
-}
+#: Modules below the runner whose import registers their benchmarks (backends register theirs
+#: when the registry loads the ``slamkit.backends`` entry points).
+CORE_BENCHMARK_MODULES = ("evaluation.benchmark", "toolkit.grid.benchmark",
+                          "toolkit.scanmatch.benchmark")
 
 
 def all_benchmarks() -> dict[str, Benchmark]:
-    """The core's and evaluation's benchmarks, and those backends register
-    (:func:`toolkit.registry.register_benchmark`)."""
+    """Every benchmark registered with :func:`toolkit.registry.register_benchmark`: the core's,
+    evaluation's and the backends'."""
+    import importlib
+
     from toolkit.registry import available_benchmarks
 
-    found = {name: Benchmark(name, desc, fn) for name, (desc, fn) in available_benchmarks().items()}
-    return {**found, **BENCHMARKS}
+    for module in CORE_BENCHMARK_MODULES:
+        importlib.import_module(module)
+    return {name: Benchmark(name, desc, fn) for name, (desc, fn) in available_benchmarks().items()}
+
+
+def parse_params(benchmark: Benchmark, params: list[str]) -> dict[str, Any]:
+    """``NAME=VALUE`` strings as keyword arguments of ``benchmark.run`` (values read as YAML).
+
+    Raises
+    ------
+    ConfigError
+        A malformed item, or a name the benchmark's function does not take.
+    """
+    import inspect
+
+    import yaml
+
+    accepted = list(inspect.signature(benchmark.run).parameters)
+    out: dict[str, Any] = {}
+    for item in params:
+        key, sep, value = item.partition("=")
+        if not sep or not key:
+            raise ConfigError(f"benchmark {benchmark.name!r}: parameter {item!r} is not NAME=VALUE")
+        if key not in accepted:
+            close = difflib.get_close_matches(key, accepted, n=1)
+            hint = f"; did you mean {close[0]!r}?" if close else ""
+            raise ConfigError(f"benchmark {benchmark.name!r} takes no parameter {key!r}{hint} "
+                              f"(it takes: {', '.join(accepted) or 'none'})")
+        out[key] = yaml.safe_load(value)
+    return out
 
 
 def get_benchmark(name: str) -> Benchmark:

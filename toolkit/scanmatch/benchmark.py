@@ -19,6 +19,7 @@ from toolkit import se2
 from toolkit.datapath import resolve_data_path
 from toolkit.errors import DatasetNotFoundError
 from toolkit.io import read_carmen
+from toolkit.registry import register_benchmark
 from toolkit.scanmatch.config import ScanMatchConfig
 from toolkit.scanmatch.matcher import match_scans
 from toolkit.scanmatch.result import MatchResult
@@ -60,6 +61,8 @@ def _errors(results: list[MatchResult], truth: np.ndarray) -> tuple[float, float
             float(np.degrees(np.median(np.abs(err[:, 2])))))
 
 
+@register_benchmark("scanmatch", "correlative + ICP matches per second, consecutive intel "
+                    "scans with the odometry as guess")
 def bench_scanmatch(n_pairs: int = 300) -> dict[str, Any]:
     """Time consecutive-scan matching on intel.
 
