@@ -9,8 +9,9 @@ The full ``pso-ga`` backend runs on the log; at its first global search that imp
 population's best fitness (step ``k``), the full backend runs again (with the full log's
 search cube) on the first ``k`` steps, which is the map "before", and on the first ``k + 1``
 steps, whose last act is that global search: its poses of steps ``0 .. k - 1`` are the map
-"after". Both runs draw the same random numbers up to step ``k``. The best Eq. 6 and Eq. 7 per generation of that global search are the paper's
-Fig. 11. Prints the ATE of both heads and where the figures went.
+"after". Both runs draw the same random numbers up to step ``k``. The best Eq. 6 and Eq. 7
+per generation of that global search are the paper's Fig. 11, beside the same global search
+with ``elitism: true``. Prints the ATE of both heads and where the figures went.
 """
 
 from __future__ import annotations
@@ -77,18 +78,24 @@ def main(log_file: str = "sim:office-loop", out: str = "docs/figures/pso-ga",
             f"{name}, steps 0-{k - 1}, {label} the global search at step {k} "
             f"(ATE {err:.2f} m)"))
         print(f"{label}: ATE {err:.3f} m over steps 0-{k - 1}")
+    elite = PsoGaBackend(PsoGaConfig(elitism=True, **cube)).run(log.head(k + 1),
+                                                                np.random.default_rng(seed))
+    if elite.diagnostics["global_runs"][improved[0]][:2] != [k, start]:
+        raise SystemExit("the elitist run's global searches differ before step k")
+    elite_history = np.array(elite.diagnostics["global_fitness"][improved[0]])
     kind = "forced" if forced else "loop"
-    figures.append(plots.plot_convergence(
-        {"Eq. 6 (best of population)": history[:, 0].tolist()}, out_dir / f"{name}-eq6.png",
-        f"{name}: global search at step {k} ({kind}, window {start}-{k})",
-        ylabel="observations per occupied cell (higher is better)"))
-    figures.append(plots.plot_convergence(
-        {"Eq. 7 (best of population)": history[:, 1].tolist()}, out_dir / f"{name}-eq7.png",
-        f"{name}: global search at step {k} ({kind}, window {start}-{k})",
-        ylabel="-W1 conflicts - W2 distance (higher is better)"))
+    for col, eq, ylabel in ((0, "eq6", "observations per occupied cell (higher is better)"),
+                            (1, "eq7", "-W1 conflicts - W2 distance (higher is better)")):
+        figures.append(plots.plot_convergence(
+            {"as in the paper": history[:, col].tolist(),
+             "elitism: true": elite_history[:, col].tolist()}, out_dir / f"{name}-{eq}.png",
+            f"{name}: {eq.replace('eq', 'Eq. ')}, best of the population "
+            f"({kind} at step {k}, window {start}-{k})", ylabel=ylabel))
     (out_dir / f"{name}-fig11.json").write_text(json.dumps(
         {"log": str(log_file), "seed": seed, "step": k, "window_start": start,
-         "forced": bool(forced), "eq6": history[:, 0].tolist(), "eq7": history[:, 1].tolist()}))
+         "forced": bool(forced), "eq6": history[:, 0].tolist(), "eq7": history[:, 1].tolist(),
+         "elitism_eq6": elite_history[:, 0].tolist(),
+         "elitism_eq7": elite_history[:, 1].tolist()}))
     for f in figures:
         print("wrote", f)
 

@@ -290,3 +290,16 @@ def test_scan_window_restricts_the_map_part_to_the_scans_box():
     assert whole == window - 1  # the far cell lies outside the scan's box
     rows, cols = local_search.split_keys(keys)
     np.testing.assert_array_equal(rows * 2**32 + cols, keys)
+
+
+def test_keep_elite_puts_the_best_back_without_changing_the_size():
+    parent_keys, offspring_keys = np.array([3.0, 0.5, 2.0]), np.array([1.0, 4.0, 0.9])
+    ip, io = operators.keep_elite(np.array([0, 2]), np.array([0, 1]), parent_keys,
+                                  offspring_keys)
+    np.testing.assert_array_equal(ip, [1, 2])   # the best parent (0.5) replaced slot 0
+    np.testing.assert_array_equal(io, [0, 1])
+    ip, io = operators.keep_elite(np.array([0]), np.array([0, 1]), parent_keys + 1.0,
+                                  offspring_keys)
+    np.testing.assert_array_equal(io, [2, 1])   # the best offspring (0.9) wins overall
+    ip, io = operators.keep_elite(np.array([1, 0]), np.array([0]), parent_keys, offspring_keys)
+    np.testing.assert_array_equal(ip, [1, 0])   # already there: unchanged

@@ -234,6 +234,8 @@ def global_search(increments: np.ndarray, poses: np.ndarray, s: int, k: int, gma
         keys = pareto.scalar_order(np.vstack([obj, off_obj]), cfg.combine)
         ip, io = operators.select_survivors(keys[:len(pop)], keys[len(pop):], cfg.population,
                                             cfg.tournament_size, cfg.offspring_share, rng)
+        if cfg.elitism:
+            ip, io = operators.keep_elite(ip, io, keys[:len(pop)], keys[len(pop):])
         pop = np.concatenate([pop[ip], off[io]])
         obj = np.vstack([obj[ip], off_obj[io]])
         history.append(obj.max(axis=0).tolist())

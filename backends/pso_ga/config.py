@@ -77,6 +77,9 @@ class PsoGaConfig(BackendConfig):
     mutation_scale: float = Field(0.1, gt=0, le=1, description="c of 3.2.6 (0.1).")
     offspring_share: float = Field(
         0.8, ge=0, le=1, description="Share of survivors from the offspring (3.2.7: 80 %).")
+    elitism: bool = Field(
+        False, description="Keep the best of parents and offspring in every generation (not in "
+        "the paper: its survivor selection can lose the current estimate, see docs/pso-ga.md).")
     w1: float = Field(0.5, ge=0, description="W1 of Eq. 7 (4: 0.5).")
     w2: float = Field(0.5, ge=0, description="W2 of Eq. 7 (4: 0.5).")
     combine: Literal["pareto", "weighted_sum"] = Field(

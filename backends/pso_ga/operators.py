@@ -86,3 +86,21 @@ def select_survivors(parent_keys: np.ndarray, offspring_keys: np.ndarray, size: 
     n_off = int(round(share * size))
     return (tournament(parent_keys, size - n_off, q, rng),
             tournament(offspring_keys, n_off, q, rng))
+
+
+def keep_elite(ip: np.ndarray, io: np.ndarray, parent_keys: np.ndarray,
+               offspring_keys: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """Elitism (not in the paper): the best of parents and offspring (lowest key) survives.
+
+    If the survivor indices ``ip`` (parents) and ``io`` (offspring) of
+    :func:`select_survivors` miss it, it takes the first slot of its own group; the
+    population size is unchanged.
+    """
+    ip, io = ip.copy(), io.copy()
+    best_p, best_o = int(np.argmin(parent_keys)), int(np.argmin(offspring_keys))
+    if parent_keys[best_p] <= offspring_keys[best_o]:
+        if best_p not in ip and len(ip):
+            ip[0] = best_p
+    elif best_o not in io and len(io):
+        io[0] = best_o
+    return ip, io

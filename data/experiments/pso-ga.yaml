@@ -10,5 +10,6 @@ backends:
   - {name: odometry}
   - {name: pso-ga, label: pso-local, params: {global_search: false}}
   - {name: pso-ga, label: pso-ga}
+  - {name: pso-ga, label: pso-ga-elitism, params: {elitism: true}}
 metrics:
   rpe: null
