@@ -1,0 +1,105 @@
+"""``slamkit bench rbpf``: time per scan and peak memory of the ``rbpf`` backend on a CARMEN log.
+
+``slamkit bench rbpf -p log=aces -p particles=30 --format json`` prints ``ms_per_scan``,
+``peak_rss_mb`` and the rest of :func:`bench_rbpf`'s figures.
+"""
+
+from __future__ import annotations
+
+import logging
+import time
+from typing import Any
+
+import numpy as np
+
+from backends.rbpf.backend import RbpfBackend
+from backends.rbpf.config import RbpfConfig
+from toolkit.datapath import resolve_data_path
+from toolkit.errors import DatasetNotFoundError
+from toolkit.io import read_carmen
+from toolkit.registry import register_benchmark
+from toolkit.types import Log
+
+logger = logging.getLogger(__name__)
+
+
+# The runner's memory probe (toolkit/runner/memory.py), restated: backends may not import the
+# runner layer (tests/test_layers.py).
+def reset_peak() -> bool:
+    """Reset the kernel's peak-RSS mark (``VmHWM``); False where the OS does not allow it."""
+    try:
+        with open("/proc/self/clear_refs", "w") as fh:
+            fh.write("5")
+        return True
+    except OSError:
+        return False
+
+
+def _status_mb(field: str) -> float | None:
+    try:
+        with open("/proc/self/status") as fh:
+            for line in fh:
+                if line.startswith(field + ":"):
+                    return int(line.split()[1]) / 1024.0  # kB
+    except OSError:
+        pass
+    return None
+
+
+def load_log(name: str) -> Log:
+    """The shared CARMEN log ``name`` (e.g. ``"intel"``), or :class:`DatasetNotFoundError`."""
+    path = resolve_data_path() / "carmen" / f"{name}-corrected.log.gz"
+    if not path.is_file():
+        raise DatasetNotFoundError(
+            f"the rbpf benchmark needs {path} (the shared CARMEN logs); set SLAMKIT_DATA or "
+            "--data-path to the folder holding carmen/")
+    return read_carmen(path)
+
+
+@register_benchmark("rbpf", "the rbpf backend on a shared CARMEN log: ms per scan and peak "
+                    "memory (params: log, particles, scans, optimiser)")
+def bench_rbpf(log: str = "intel", particles: int = 30, scans: int | None = None,
+               optimiser: str = "firefly", seed: int = 0) -> dict[str, Any]:
+    """Run the filter once on (the first ``scans`` steps of) a shared CARMEN log.
+
+    A 5-scan warm-up run compiles the numba kernels first, so neither time nor memory counts
+    the JIT.
+
+    Parameters
+    ----------
+    log : str
+        ``intel``, ``aces``, ``freiburg-079``, ``fhw``, ``freiburg-101`` or ``edmonton``.
+    particles : int
+    scans : int, optional
+        Only the first this many steps (default: all).
+    optimiser : str
+        ``none``, ``firefly``, ``gradient-descent`` or ``ant-colony``.
+    seed : int
+        Seed of the run's ``numpy.random.Generator``.
+
+    Returns
+    -------
+    dict
+        ``ms_per_scan`` (wall ms per log step), ``wall_s``, ``peak_rss_mb`` (process peak RSS
+        while the filter ran, MiB, interpreter and log included), ``rss_before_mb``,
+        ``scans``, ``particles``, ``log``, ``optimiser``, ``mean_n_eff`` and
+        ``distinct_tiles``. No ATE: backends may not import ``evaluation`` (score the
+        estimate with ``evaluation.ate`` outside).
+    """
+    data = load_log(log)
+    if scans is not None:
+        data = data.head(scans)
+    config = RbpfConfig(particles=particles, optimiser=optimiser)
+    RbpfBackend(config).run(data.head(min(5, len(data))), np.random.default_rng(seed))
+    before = _status_mb("VmRSS")
+    reset_peak()
+    started = time.perf_counter()
+    estimate = RbpfBackend(config).run(data, np.random.default_rng(seed))
+    wall = time.perf_counter() - started
+    peak = _status_mb("VmHWM") or float("nan")
+    result = {"log": log, "scans": len(data), "particles": particles, "optimiser": optimiser,
+              "ms_per_scan": 1000.0 * wall / len(data), "wall_s": wall, "peak_rss_mb": peak,
+              "rss_before_mb": before, "mean_n_eff": estimate.diagnostics["mean_n_eff"],
+              "distinct_tiles": estimate.diagnostics["distinct_tiles"]}
+    logger.info("rbpf on %s: %.1f ms per scan, %.0f MiB peak", log, result["ms_per_scan"], peak)
+    return result

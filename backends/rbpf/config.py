@@ -1,0 +1,105 @@
+"""Settings of the ``rbpf`` backend.
+
+Defaults follow the paper (``../shared/papers/rbpf-firefly-gmapping.md``, section IV: 20
+particles; firefly ``beta0 = 1``, ``gamma = 1``, ``alpha = 0.001``, 10 iterations) and
+gmapping (Grisetti, Stachniss & Burgard, "Improved Techniques for Grid Mapping with
+Rao-Blackwellized Particle Filters", IEEE T-RO 23(1), 2007, and its ROS defaults: 5 cm cells,
+``sigma = 0.05``, kernel 1, ``lsigma = 0.075``, sampling ranges 1 cm / 0.005 rad, resampling at
+``N_eff < N/2``). Values neither gives are marked "not in the paper".
+"""
+
+from __future__ import annotations
+
+from typing import Literal
+
+from pydantic import Field
+
+from toolkit.backend import BackendConfig
+
+
+class RbpfConfig(BackendConfig):
+    """A gmapping-style Rao-Blackwellized particle filter with particle optimisation."""
+
+    # Particles, proposal and resampling.
+    particles: int = Field(20, ge=1, description="Number of particles N (paper, IV: 20).")
+    proposal: Literal["improved", "odometry"] = Field(
+        "improved", description="'improved': Grisetti et al. 2007's proposal (scan match around "
+        "the odometry prediction, sample from a Gaussian fitted to K points around the match). "
+        "'odometry': plain SIR with the odometry motion model.")
+    resampling: Literal["systematic", "stratified", "multinomial", "residual"] = Field(
+        "systematic", description="Resampling scheme (gmapping: systematic).")
+    resample_threshold: float = Field(
+        0.5, ge=0, le=1, description="Resample when N_eff < threshold x N (gmapping: 0.5).")
+    linear_update: float = Field(
+        0.0, ge=0, description="Process a scan only after this much travel, m (gmapping 1.0; "
+        "0: every scan, as the gmapping targets were run).")
+    angular_update: float = Field(
+        0.0, ge=0, description="... or this much rotation, rad (gmapping 0.5; 0: every scan).")
+    # Motion model (Thrun, Burgard & Fox, Probabilistic Robotics, Table 5.6).
+    motion_model: Literal["odometry", "three-wheeled"] = Field(
+        "odometry", description="'odometry': rotation-translation-rotation with alpha1..4. "
+        "'three-wheeled': arc of a steered front wheel (ga-ann paper, 2.3), simulated data.")
+    alpha1: float = Field(0.05, ge=0, description="Rotation noise from rotation, rad²/rad².")
+    alpha2: float = Field(0.01, ge=0, description="Rotation noise from translation, rad²/m².")
+    alpha3: float = Field(0.02, ge=0, description="Translation noise from translation, m²/m².")
+    alpha4: float = Field(0.005, ge=0, description="Translation noise from rotation, m²/rad².")
+    wheel_distance: float = Field(
+        0.15, gt=0, description="Three-wheeled model: front-to-rear wheel distance d, m (2.3).")
+    # Map.
+    resolution: float = Field(0.05, gt=0, description="Cell size, m (gmapping delta 0.05).")
+    tile_size: Literal[16, 32, 64] = Field(
+        32, description="Copy-on-write tile side, cells (not in the paper).")
+    max_range: float = Field(
+        20.0, gt=0, description="Beams are used (mapping and likelihood) up to this range, m; "
+        "longer beams and no-returns mark free space up to it (gmapping maxUrange).")
+    l_occ: float = Field(0.85, description="Log-odds added to a hit's end cell.")
+    l_free: float = Field(-0.4, description="Log-odds added to traversed cells.")
+    l_clamp: float = Field(5.0, gt=0, description="Log-odds are clamped to [-l_clamp, l_clamp].")
+    # Likelihood (gmapping's beam end point model with a local search).
+    sigma: float = Field(
+        0.075, gt=0, description="Std of the end point distance in the weight, m (lsigma).")
+    kernel: int = Field(
+        1, ge=0, le=5, description="Search half-width for the nearest occupied cell, cells.")
+    beam_step: int = Field(1, ge=1, description="Use 1 of every beam_step beams (lskip + 1).")
+    likelihood_gain: float = Field(
+        1.0, gt=0, description="Log-likelihoods are multiplied by this before weighting (a "
+        "tempering; 1: none; not in the paper).")
+    # Scan matching of the improved proposal (gmapping's hill climbing).
+    match_start: Literal["prediction", "sample"] = Field(
+        "sample", description="Hill climbing starts at a motion-model sample (gmapping's code; "
+        "freiburg-101: 0.054 m ATE) or at the odometry prediction x ⊕ u (0.14-0.29 m).")
+    coarse_kernel: int = Field(
+        3, ge=0, le=8, description="Kernel of a first, coarse hill-climbing pass (steps x2, "
+        "2 halvings) that widens the basin of the match; 0: no coarse pass (not in the paper).")
+    match_step_xy: float = Field(0.05, gt=0, description="Initial hill-climbing step, m.")
+    match_step_theta: float = Field(0.05, gt=0, description="Initial hill-climbing step, rad.")
+    match_refinements: int = Field(
+        5, ge=0, description="Step halvings before hill climbing stops (iterations).")
+    sample_range_xy: float = Field(0.01, ge=0, description="K-point grid half-width, m.")
+    sample_range_theta: float = Field(0.005, ge=0, description="K-point grid half-width, rad.")
+    min_match_fraction: float = Field(
+        0.3, ge=0, le=1, description="A match with fewer matched beams falls back to the motion "
+        "model (not in the paper).")
+    # Particle optimisation.
+    optimiser: Literal["none", "firefly", "gradient-descent", "ant-colony"] = Field(
+        "firefly", description="Particle optimisation after weighting (the paper's switch).")
+    iterations: int = Field(
+        10, ge=1, description="Firefly iterations (IV: 10); sets every optimiser's budget.")
+    beta0: float = Field(1.0, ge=0, description="Firefly maximum attraction (Eq. 8; IV: 1).")
+    gamma: float = Field(1.0, ge=0, description="Firefly absorption coefficient (Eq. 8; IV: 1).")
+    alpha: float = Field(0.001, ge=0, description="Firefly step factor (Eq. 9; IV: 0.001).")
+    gd_step_xy: float = Field(
+        0.01, gt=0, description="Gradient descent: first step length, m; halved on every "
+        "step that does not lower the cost (not in the paper).")
+    gd_step_theta: float = Field(
+        0.005, gt=0, description="Gradient descent: the step length in theta that counts as "
+        "gd_step_xy (the metric of the step), rad (not in the paper).")
+    gd_delta: float = Field(
+        0.002, gt=0, description="Forward-difference step, m (theta: scaled likewise; not in "
+        "the paper).")
+    aco_q: float = Field(
+        0.1, gt=0, description="ACO_R locality q (Socha & Dorigo 2008, Eq. 9; not in the paper).")
+    aco_xi: float = Field(
+        0.85, gt=0, description="ACO_R pheromone evaporation xi (Eq. 10; not in the paper).")
+    overlap_radius: int = Field(
+        10, ge=1, description="Overlap measure: distances are capped at this many cells.")

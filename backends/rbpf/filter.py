@@ -1,0 +1,242 @@
+"""One step of the Rao-Blackwellized particle filter: proposal, weights, optimiser, map, resampling.
+
+Section III.A of the paper (sampling, importance weighting, resampling, map estimation) in
+gmapping's form (Grisetti, Stachniss & Burgard, IEEE T-RO 23(1), 2007):
+
+* proposal ``odometry``: ``x_t ~ p(x_t | x_{t-1}, u_t)`` and ``w_t = w_{t-1} p(z_t | m, x_t)``;
+* proposal ``improved`` (section IV of Grisetti et al.): from the odometry prediction (or a
+  motion-model sample, ``match_start``), hill-climb scan matching against the particle's own
+  map to ``x_hat`` — a coarse pass with a wide search kernel, then gmapping's fine one; evaluate ``K = 27`` points
+  ``x_j`` on a grid around it, ``tau_j = p(z | m, x_j) p(x_j | x_{t-1}, u)``; sample from
+  ``N(mu, Sigma)`` with ``mu = sum tau_j x_j / eta``, ``Sigma = sum tau_j (x_j - mu)(x_j -
+  mu)^T / eta`` (Eq. 16-17), and weight by ``eta = sum_j tau_j`` (Eq. 18, times the grid cell
+  volume so that a failed match falling back to the motion model is on the same scale);
+* then the particle optimiser (:mod:`backends.rbpf.optimisers`), the map update of every
+  particle at its pose, and selective resampling (``N_eff < threshold N``, section V).
+"""
+
+from __future__ import annotations
+
+import time
+from dataclasses import dataclass, field
+
+import numpy as np
+
+from backends.rbpf import motion, optimisers
+from backends.rbpf.config import RbpfConfig
+from backends.rbpf.likelihood import ScanModel
+from backends.rbpf.maps import TileMaps
+from backends.rbpf.resampling import normalise_log_weights, selective_resample
+
+#: Offsets of the K-point grid, in units of the sample ranges: 3 x 3 x 3 = 27 points.
+_GRID = np.stack(np.meshgrid(*([np.array([-1.0, 0.0, 1.0])] * 3), indexing="ij"),
+                 axis=-1).reshape(-1, 3)
+
+
+@dataclass
+class Diagnostics:
+    """Per processed step series (JSON-ready lists)."""
+
+    steps: list[int] = field(default_factory=list)
+    n_eff: list[float] = field(default_factory=list)
+    distinct: list[int] = field(default_factory=list)
+    resampled: list[bool] = field(default_factory=list)
+    overlap: list[float] = field(default_factory=list)
+    seconds: list[float] = field(default_factory=list)
+    matched_fraction: list[float] = field(default_factory=list)
+    evaluations: list[int] = field(default_factory=list)
+    match_evaluations: list[int] = field(default_factory=list)
+
+
+def scan_beams(ranges: np.ndarray, angles: np.ndarray, sensor_max: float,
+               config: RbpfConfig) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """Mapping rays and likelihood points of one scan.
+
+    Parameters
+    ----------
+    ranges, angles : ndarray, shape (B,)
+        Metres and radians (robot frame).
+    sensor_max : float
+        The log's no-return range, m.
+    config : RbpfConfig
+
+    Returns
+    -------
+    local : ndarray, shape (B', 2)
+        Ray end points in the robot frame, cut at ``config.max_range`` (B' drops readings
+        under 5 cm).
+    hit : ndarray of bool, shape (B',)
+        Whether each ray ends on an obstacle.
+    points : ndarray, shape (M, 2)
+        Hits used by the likelihood (every ``beam_step``-th beam).
+    """
+    keep = ranges > 0.05
+    r, a = ranges[keep], angles[keep]
+    hit = (r < sensor_max) & (r < config.max_range)
+    cut = np.minimum(r, config.max_range)
+    local = np.column_stack([cut * np.cos(a), cut * np.sin(a)])
+    every = np.zeros(len(ranges), bool)
+    every[::config.beam_step] = True
+    points = local[hit & every[keep]]
+    return local, hit, points
+
+
+class ParticleFilter:
+    """The particle set (poses, log weights, tile maps) and its per-scan update.
+
+    Parameters
+    ----------
+    config : RbpfConfig
+    initial_pose : ndarray, shape (3,)
+    rng : numpy.random.Generator
+    """
+
+    def __init__(self, config: RbpfConfig, initial_pose: np.ndarray, rng: np.random.Generator):
+        self.config, self.rng = config, rng
+        n = config.particles
+        self.poses = np.tile(np.asarray(initial_pose, dtype=float), (n, 1))
+        self.log_weights = np.zeros(n)
+        self.maps = TileMaps(n, config.resolution, config.tile_size, config.l_occ,
+                             config.l_free, config.l_clamp)
+        self.alphas = (config.alpha1, config.alpha2, config.alpha3, config.alpha4)
+        self.history: list[np.ndarray] = []
+        self.parents: list[np.ndarray] = []
+        self.diagnostics = Diagnostics()
+
+    def first_scan(self, local: np.ndarray, hit: np.ndarray) -> None:
+        """Map the first scan from the initial pose (no weighting)."""
+        self.maps.integrate(self.poses, local, hit)
+        self._record(np.arange(self.config.particles))
+
+    def _record(self, parents: np.ndarray) -> None:
+        self.history.append(self.poses.copy())
+        self.parents.append(np.asarray(parents, dtype=np.int64))
+
+    def sample_motion(self, increment: np.ndarray) -> np.ndarray:
+        """Motion-model samples from every particle, shape (N, 3)."""
+        if self.config.motion_model == "three-wheeled":
+            return motion.sample_three_wheeled(self.poses, increment, self.alphas,
+                                               self.config.wheel_distance, self.rng)
+        return motion.sample_odometry(self.poses, increment, self.alphas, self.rng)
+
+    def improved_proposal(self, model: ScanModel, start: np.ndarray,
+                          increment: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+        """Grisetti et al.'s proposal for every particle (Eq. 16-18).
+
+        ``start`` holds the motion-model samples: the fallback where a match fails, and the
+        hill-climbing start with ``match_start="sample"``.
+
+        Returns
+        -------
+        poses : ndarray, shape (N, 3)
+        log_eta : ndarray, shape (N,)
+            Log weight increments.
+        matched : ndarray of bool, shape (N,)
+            False where the match was poor and the motion-model sample was kept.
+        """
+        c, n = self.config, len(start)
+        gain = c.likelihood_gain
+        seed = start if c.match_start == "sample" else motion.compose_parts(
+            self.poses, motion.decompose(increment))
+        if c.coarse_kernel > 0:
+            seed, _, _ = model.hill_climb(seed, 2 * c.match_step_xy, 2 * c.match_step_theta, 2,
+                                          kernel=c.coarse_kernel)
+        matched_pose, _, hits = model.hill_climb(seed, c.match_step_xy, c.match_step_theta,
+                                                 c.match_refinements)
+        ok = hits >= c.min_match_fraction * max(len(model), 1)
+        spacing = np.array([c.sample_range_xy, c.sample_range_xy, c.sample_range_theta])
+        offsets = _GRID * spacing
+        cand = (matched_pose[:, None, :] + offsets[None]).reshape(-1, 3)
+        owners = np.repeat(np.arange(n), len(offsets))
+        ll, _ = model.log_likelihood(cand, owners)
+        prev = np.repeat(self.poses, len(offsets), axis=0)
+        lm = motion.log_likelihood_odometry(cand, prev, increment, self.alphas)
+        tau = (gain * ll + lm).reshape(n, -1)
+        top = tau.max(axis=1, keepdims=True)
+        w = np.exp(tau - top)
+        eta = w.sum(axis=1)
+        volume = np.prod(spacing[spacing > 0]) if np.any(spacing > 0) else 1.0
+        log_eta = top[:, 0] + np.log(eta) + np.log(volume)
+        w /= eta[:, None]
+        mu_off = np.einsum("nk,kd->nd", w, offsets)
+        dev = offsets[None] - mu_off[:, None]
+        cov = np.einsum("nk,nkd,nke->nde", w, dev, dev) + np.diag(1e-12 + (spacing / 1e3) ** 2)
+        chol = np.linalg.cholesky(cov)
+        draw = np.einsum("nde,ne->nd", chol, self.rng.standard_normal((n, 3)))
+        poses = np.where(ok[:, None], matched_pose + mu_off + draw, start)
+        ll_start, _ = model.log_likelihood(start, np.arange(n))
+        log_eta = np.where(ok, log_eta, gain * ll_start)
+        return poses, log_eta, ok
+
+    def optimise(self, model: ScanModel, swarm: optimisers.Swarm) -> optimisers.Swarm:
+        """Apply the configured particle optimiser (same budget for all three)."""
+        c = self.config
+        gain = c.likelihood_gain
+
+        def score(poses: np.ndarray, owners: np.ndarray) -> np.ndarray:
+            return gain * model.log_likelihood(poses, owners)[0]
+
+        budget = optimisers.evaluation_budget(len(swarm.poses), c.iterations)
+        if c.optimiser == "firefly":
+            return optimisers.firefly(swarm, score, self.rng, c.iterations, c.beta0, c.gamma,
+                                      c.alpha)
+        if c.optimiser == "gradient-descent":
+            return optimisers.gradient_descent(swarm, score, budget, c.gd_step_xy,
+                                               c.gd_step_theta / c.gd_step_xy, c.gd_delta)
+        if c.optimiser == "ant-colony":
+            return optimisers.ant_colony(swarm, score, self.rng, budget, c.aco_q, c.aco_xi)
+        return swarm
+
+    def update(self, k: int, increment: np.ndarray, local: np.ndarray, hit: np.ndarray,
+               points: np.ndarray) -> None:
+        """Process the scan of log step ``k`` after the odometry ``increment`` since the last."""
+        started = time.perf_counter()
+        c, n = self.config, self.config.particles
+        model = ScanModel(points, self.maps, c.sigma, c.kernel)
+        start = self.sample_motion(increment)
+        if c.proposal == "improved" and len(points):
+            poses, log_inc, ok = self.improved_proposal(model, start, increment)
+        else:
+            poses, ok = start, np.zeros(n, bool)
+            log_inc = c.likelihood_gain * model.log_likelihood(poses, np.arange(n))[0]
+        ll = c.likelihood_gain * model.log_likelihood(poses, np.arange(n))[0]
+        evaluations_before = model.evaluations
+        swarm = optimisers.Swarm(poses.copy(), self.log_weights + log_inc, ll)
+        if len(points) and c.optimiser != "none":
+            swarm = self.optimise(model, swarm)
+        self.poses, log_w = swarm.poses, swarm.log_weights - swarm.log_weights.max()
+        best = int(np.argmax(log_w))
+        overlap = model.overlap(self.poses[best], best, c.overlap_radius) if len(points) else 0.0
+        self.maps.integrate(self.poses, local, hit)
+        weights = normalise_log_weights(log_w)
+        indices, n_eff = selective_resample(weights, self.rng, c.resample_threshold,
+                                            c.resampling)
+        if indices is None:
+            self.log_weights, parents = log_w, np.arange(n)
+        else:
+            self.poses, self.log_weights, parents = self.poses[indices], np.zeros(n), indices
+            self.maps.resample(indices)
+        self._record(parents)
+        d = self.diagnostics
+        d.steps.append(int(k))
+        d.n_eff.append(n_eff)
+        d.distinct.append(int(len(np.unique(parents))))
+        d.resampled.append(indices is not None)
+        d.overlap.append(overlap)
+        d.matched_fraction.append(float(ok.mean()))
+        d.evaluations.append(int(model.evaluations - evaluations_before))
+        d.match_evaluations.append(model.match_evaluations)
+        d.seconds.append(time.perf_counter() - started)
+
+    def best(self) -> int:
+        """Index of the highest-weight particle now."""
+        return int(np.argmax(self.log_weights))
+
+    def lineage(self, particle: int) -> np.ndarray:
+        """Poses of ``particle``'s ancestors at every processed step, shape (P, 3)."""
+        out = np.empty((len(self.history), 3))
+        i = particle
+        for t in range(len(self.history) - 1, -1, -1):
+            out[t] = self.history[t][i]
+            i = self.parents[t][i]
+        return out

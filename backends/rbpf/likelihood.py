@@ -1,0 +1,251 @@
+"""Scan likelihood of poses against particle maps, gmapping's hill climbing, the overlap measure.
+
+The model is gmapping's beam end point model (Grisetti et al., T-RO 2007, section V; the
+``ScanMatcher::score`` / ``likelihoodAndScore`` of its code): for the end point ``e`` of each
+hit, look in the ``(2k + 1)²`` cells around ``e``'s cell for an occupied cell (log-odds > 0)
+whose cell one step back along the beam is free (log-odds < 0), and take the squared distance
+``d²`` from ``e`` to the nearest such cell's centre. A beam adds ``-d² / (2 sigma²)`` to the
+log-likelihood, and ``-d_null² / (2 sigma²)`` when no cell qualifies, with
+``d_null² = 2 ((k + 1/2) resolution)²`` (the worst in-window distance): a truncated
+likelihood field, robust to unexplained beams. Every kernel scores a batch of poses, each
+against the map of its own particle, in one numba call.
+"""
+
+from __future__ import annotations
+
+import numba
+import numpy as np
+
+from backends.rbpf.maps import TileMaps
+
+
+@numba.njit(inline="always")
+def _read(pool, table, tr0, tc0, bits, mask, r, c):
+    ti, tj = (r >> bits) - tr0, (c >> bits) - tc0
+    if ti < 0 or tj < 0 or ti >= table.shape[0] or tj >= table.shape[1]:
+        return 0.0
+    t = table[ti, tj]
+    if t < 0:
+        return 0.0
+    return pool[t, r & mask, c & mask]
+
+
+@numba.njit(inline="always")
+def _tile(table, tr0, tc0, bits, r, c):
+    """Pool slot of the tile holding cell ``(r, c)``, -1 if unknown or outside the table."""
+    ti, tj = (r >> bits) - tr0, (c >> bits) - tc0
+    if ti < 0 or tj < 0 or ti >= table.shape[0] or tj >= table.shape[1]:
+        return -1
+    return table[ti, tj]
+
+
+@numba.njit(inline="always")
+def _beam_d2(pool, table, tr0, tc0, bits, mask, ex, ey, fx, fy, inv, res, k, null_d2):
+    """Squared distance from end point ``(ex, ey)`` to the nearest qualifying occupied cell."""
+    r, c = np.int64(np.floor(ey * inv)), np.int64(np.floor(ex * inv))
+    fr, fc = np.int64(np.floor(fy * inv)) - r, np.int64(np.floor(fx * inv)) - c
+    best = null_d2
+    r_lo, r_hi = r - k + min(fr, 0), r + k + max(fr, 0)
+    c_lo, c_hi = c - k + min(fc, 0), c + k + max(fc, 0)
+    if (r_lo >> bits) == (r_hi >> bits) and (c_lo >> bits) == (c_hi >> bits):
+        t = _tile(table, tr0, tc0, bits, r, c)  # fast path: the window lies in one tile
+        if t < 0:
+            return best
+        tile = pool[t]
+        for dr in range(-k, k + 1):
+            i = (r + dr) & mask
+            for dc in range(-k, k + 1):
+                j = (c + dc) & mask
+                if tile[i, j] <= 0.0 or tile[i + fr, j + fc] >= 0.0:
+                    continue
+                cx, cy = (c + dc + 0.5) * res, (r + dr + 0.5) * res
+                best = min(best, (ex - cx) ** 2 + (ey - cy) ** 2)
+        return best
+    for dr in range(-k, k + 1):
+        for dc in range(-k, k + 1):
+            if _read(pool, table, tr0, tc0, bits, mask, r + dr, c + dc) <= 0.0:
+                continue
+            if _read(pool, table, tr0, tc0, bits, mask, r + dr + fr, c + dc + fc) >= 0.0:
+                continue
+            cx, cy = (c + dc + 0.5) * res, (r + dr + 0.5) * res
+            best = min(best, (ex - cx) ** 2 + (ey - cy) ** 2)
+    return best
+
+
+@numba.njit(inline="always")
+def _score_one(pool, table, tr0, tc0, bits, mask, x, y, t, bx, by, ux, uy, inv, res, k,
+               null_d2):
+    c, s = np.cos(t), np.sin(t)
+    total = 0.0
+    matched = 0
+    for j in range(bx.shape[0]):
+        ex, ey = x + c * bx[j] - s * by[j], y + s * bx[j] + c * by[j]
+        fx = ex - res * (c * ux[j] - s * uy[j])
+        fy = ey - res * (s * ux[j] + c * uy[j])
+        d2 = _beam_d2(pool, table, tr0, tc0, bits, mask, ex, ey, fx, fy, inv, res, k, null_d2)
+        total += d2
+        matched += d2 < null_d2
+    return total, matched
+
+
+@numba.njit(cache=True)
+def score_kernel(pool, tables, tr0, tc0, bits, owners, poses, bx, by, ux, uy, inv, res, k,
+                 null_d2, out_d2, out_matched):  # pragma: no cover (jit)
+    """Sum of capped squared distances of each pose ``m`` against map ``owners[m]``."""
+    mask = (1 << bits) - 1
+    for m in range(poses.shape[0]):
+        out_d2[m], out_matched[m] = _score_one(
+            pool, tables[owners[m]], tr0, tc0, bits, mask, poses[m, 0], poses[m, 1],
+            poses[m, 2], bx, by, ux, uy, inv, res, k, null_d2)
+
+
+@numba.njit(cache=True)
+def hill_climb_kernel(pool, tables, tr0, tc0, bits, starts, bx, by, ux, uy, inv, res, k,
+                      null_d2, step_xy, step_t, refinements, out, out_d2, out_matched,
+                      out_evals):  # pragma: no cover (jit)
+    """gmapping's ``ScanMatcher::optimize`` as an opportunistic compass search: from each start,
+    try the moves ±x, ±y, ±theta of the current step, beginning with the last successful one,
+    and take the first that lowers the cost; when none does, halve the steps — ``refinements``
+    times. (gmapping polls all six and takes the best; polling opportunistically reaches the
+    same kind of local optimum with fewer evaluations.)"""
+    mask = (1 << bits) - 1
+    for p in range(starts.shape[0]):
+        table = tables[p]
+        x, y, t = starts[p, 0], starts[p, 1], starts[p, 2]
+        best, matched = _score_one(pool, table, tr0, tc0, bits, mask, x, y, t, bx, by, ux, uy,
+                                   inv, res, k, null_d2)
+        evals = 1
+        sxy, st = step_xy, step_t
+        done, last = 0, 0
+        while done <= refinements and evals < 400:
+            moved = False
+            for i in range(6):
+                d = (last + i) % 6
+                cx = x + sxy * ((d == 0) - (d == 1))
+                cy = y + sxy * ((d == 2) - (d == 3))
+                ct = t + st * ((d == 4) - (d == 5))
+                v, mt = _score_one(pool, table, tr0, tc0, bits, mask, cx, cy, ct, bx, by, ux,
+                                   uy, inv, res, k, null_d2)
+                evals += 1
+                if v < best:
+                    x, y, t, best, matched, last, moved = cx, cy, ct, v, mt, d, True
+                    break
+            if not moved:
+                sxy, st = sxy / 2, st / 2
+                done += 1
+        out[p, 0], out[p, 1], out[p, 2] = x, y, t
+        out_d2[p], out_matched[p], out_evals[p] = best, matched, evals
+
+
+@numba.njit(cache=True)
+def overlap_kernel(pool, table, tr0, tc0, bits, pose, bx, by, inv, res,
+                   radius):  # pragma: no cover (jit)
+    """Sum over end points of the distance to the nearest occupied cell centre (capped)."""
+    mask = (1 << bits) - 1
+    c, s = np.cos(pose[2]), np.sin(pose[2])
+    cap2 = (radius * res) ** 2
+    total = 0.0
+    for j in range(bx.shape[0]):
+        ex = pose[0] + c * bx[j] - s * by[j]
+        ey = pose[1] + s * bx[j] + c * by[j]
+        r, cc = np.int64(np.floor(ey * inv)), np.int64(np.floor(ex * inv))
+        best = cap2
+        for dr in range(-radius, radius + 1):
+            for dc in range(-radius, radius + 1):
+                if _read(pool, table, tr0, tc0, bits, mask, r + dr, cc + dc) > 0.0:
+                    d2 = (ex - (cc + dc + 0.5) * res) ** 2 + (ey - (r + dr + 0.5) * res) ** 2
+                    best = min(best, d2)
+        total += np.sqrt(best)
+    return total
+
+
+class ScanModel:
+    """One scan's hits prepared for scoring against :class:`~backends.rbpf.maps.TileMaps`.
+
+    Parameters
+    ----------
+    points : ndarray, shape (M, 2)
+        Hit end points in the robot frame, m.
+    maps : TileMaps
+    sigma : float
+        Std of the end point distance, m.
+    kernel : int
+        Search half-width k, cells.
+    """
+
+    def __init__(self, points: np.ndarray, maps: TileMaps, sigma: float, kernel: int):
+        self.maps, self.kernel = maps, kernel
+        self.bx = np.ascontiguousarray(points[:, 0], dtype=np.float64)
+        self.by = np.ascontiguousarray(points[:, 1], dtype=np.float64)
+        norm = np.maximum(np.hypot(self.bx, self.by), 1e-9)
+        self.ux, self.uy = self.bx / norm, self.by / norm
+        res = maps.resolution
+        self.null_d2 = 2.0 * ((kernel + 0.5) * res) ** 2
+        self.inv_2s2 = 1.0 / (2.0 * sigma * sigma)
+        self.evaluations = 0
+        self.match_evaluations = 0
+
+    def __len__(self) -> int:
+        return len(self.bx)
+
+    def _args(self):
+        m = self.maps
+        return m.pool, m.tables, m.tile_row0, m.tile_col0, m.bits
+
+    def log_likelihood(self, poses: np.ndarray, owners: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+        """``log p(z | m_owner, x)`` of each pose, and its number of matched beams.
+
+        Parameters
+        ----------
+        poses : ndarray, shape (M, 3)
+        owners : ndarray of int, shape (M,)
+            Particle whose map scores each pose.
+
+        Returns
+        -------
+        log_likelihood : ndarray, shape (M,)
+            ``-sum_j min(d_j², d_null²) / (2 sigma²)``.
+        matched : ndarray of int, shape (M,)
+        """
+        poses = np.ascontiguousarray(poses, dtype=np.float64)
+        d2, matched = np.empty(len(poses)), np.empty(len(poses), np.int64)
+        res = self.maps.resolution
+        score_kernel(*self._args(), np.ascontiguousarray(owners, dtype=np.int64), poses,
+                     self.bx, self.by, self.ux, self.uy, 1.0 / res, res, self.kernel,
+                     self.null_d2, d2, matched)
+        self.evaluations += len(poses)
+        return -d2 * self.inv_2s2, matched
+
+    def hill_climb(self, starts: np.ndarray, step_xy: float, step_theta: float,
+                   refinements: int, kernel: int | None = None
+                   ) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+        """Scan-match every particle ``i`` from ``starts[i]`` against its own map.
+
+        ``kernel`` (default: the model's) widens the search for occupied cells, which widens
+        the basin of the match: a coarse pass with a wide kernel, then a fine one.
+
+        Returns
+        -------
+        poses : ndarray, shape (N, 3)
+        log_likelihood : ndarray, shape (N,)
+        matched : ndarray of int, shape (N,)
+        """
+        n = len(starts)
+        out, d2, matched = np.empty((n, 3)), np.empty(n), np.empty(n, np.int64)
+        evals = np.empty(n, np.int64)
+        res = self.maps.resolution
+        k = self.kernel if kernel is None else kernel
+        null_d2 = 2.0 * ((k + 0.5) * res) ** 2
+        hill_climb_kernel(*self._args(), np.ascontiguousarray(starts, dtype=np.float64),
+                          self.bx, self.by, self.ux, self.uy, 1.0 / res, res, k, null_d2,
+                          step_xy, step_theta, refinements, out, d2, matched, evals)
+        self.match_evaluations += int(evals.sum())
+        return out, -d2 * self.inv_2s2, matched
+
+    def overlap(self, pose: np.ndarray, owner: int, radius: int) -> float:
+        """The paper's overlap measure (section IV): sum over the hits of the distance to the
+        nearest occupied cell of ``owner``'s map, each capped at ``radius`` cells, m."""
+        m = self.maps
+        return float(overlap_kernel(m.pool, m.tables[owner], m.tile_row0, m.tile_col0, m.bits,
+                                    np.asarray(pose, dtype=np.float64), self.bx, self.by,
+                                    1.0 / m.resolution, m.resolution, radius))

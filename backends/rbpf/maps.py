@@ -1,0 +1,235 @@
+"""Per-particle log-odds maps with copy-on-write tiles shared between particles.
+
+Every particle's map is a table of references into one pool of ``T x T`` float32 tiles
+(:class:`TileMaps`): ``tables[i, a, b]`` is the pool slot of tile ``(tile_row0 + a,
+tile_col0 + b)`` of particle ``i``, or -1 for an untouched (all-unknown) tile. Resampling
+copies table rows — tile *references* — never tiles. A particle copies a tile only when it
+writes into one that another particle also references (``refcount > 1``): memory grows with
+what the particles change, not with ``N`` full grids (Grisetti et al. 2007, section VI, share
+map parts between particles through a tree; tiles are the array-friendly form of that).
+
+Cells follow the world lattice of :mod:`toolkit.grid.spec` (cell ``floor(v / resolution)``,
+rows are y), tile ``(row >> log2 T, col >> log2 T)``, and beams are traced with the line model
+of :mod:`toolkit.grid.raycast` (the same cells as its kernels: fixed-point Bresenham, empty
+counts on the way, the end cell occupied for a hit) with the log-odds update and clamping of
+:mod:`toolkit.grid.logodds`.
+"""
+
+from __future__ import annotations
+
+import numba
+import numpy as np
+
+from toolkit.grid import raycast
+from toolkit.grid.logodds import LogOddsGrid
+from toolkit.grid.spec import GridSpec
+
+_RECIP = raycast.reciprocal_table()
+#: Spare tiles kept around the area the particles can reach when the tables grow.
+TABLE_MARGIN = 4
+
+
+@numba.njit(inline="always")
+def _own_tile(pool, refcount, table, ti, tj, free, nf):
+    """Pool slot of tile ``(ti, tj)`` of one particle, made private first (copy-on-write):
+    an unknown tile gets a fresh zero tile, a shared one (``refcount > 1``) a copy."""
+    t = table[ti, tj]
+    if t < 0:
+        nf -= 1
+        t = free[nf]
+        pool[t, :, :] = 0.0
+        refcount[t] = 1
+        table[ti, tj] = t
+    elif refcount[t] > 1:
+        nf -= 1
+        s = free[nf]
+        pool[s, :, :] = pool[t, :, :]
+        refcount[t] -= 1
+        refcount[s] = 1
+        table[ti, tj] = s
+        t = s
+    return t, nf
+
+
+@numba.njit(cache=True)
+def integrate_kernel(pool, refcount, tables, tr0, tc0, bits, free, nf, start, stop, poses, lx,
+                     ly, hit, inv, recip, l_occ, l_free, lo, hi):  # pragma: no cover (jit)
+    """Trace one scan from the pose of every particle ``start .. stop - 1`` into its map.
+
+    ``poses`` (N, 3), ``lx, ly, hit`` (B,) the beam end points (robot frame) and hit flags.
+    ``free[:nf]`` are free pool slots. Stops before a particle whose scan could need more tiles
+    than are free. Returns ``(next particle, nf)``: ``next == stop`` when all are done.
+    """
+    mask = (1 << bits) - 1
+    n, b = stop, lx.shape[0]
+    rows = np.empty(b, np.int64)
+    cols = np.empty(b, np.int64)
+    for p in range(start, n):
+        px, py = poses[p, 0], poses[p, 1]
+        c, s = np.cos(poses[p, 2]), np.sin(poses[p, 2])
+        rs, cs = np.int64(np.floor(py * inv)), np.int64(np.floor(px * inv))
+        rmin, rmax, cmin, cmax = rs, rs, cs, cs
+        for j in range(b):
+            rows[j] = np.int64(np.floor((py + s * lx[j] + c * ly[j]) * inv))
+            cols[j] = np.int64(np.floor((px + c * lx[j] - s * ly[j]) * inv))
+            rmin, rmax = min(rmin, rows[j]), max(rmax, rows[j])
+            cmin, cmax = min(cmin, cols[j]), max(cmax, cols[j])
+        need = ((rmax >> bits) - (rmin >> bits) + 1) * ((cmax >> bits) - (cmin >> bits) + 1)
+        if need > nf:
+            return p, nf
+        table = tables[p]
+        cur_i, cur_j, t = -1, -1, -1
+        for j in range(b):
+            dr, dc = rows[j] - rs, cols[j] - cs
+            sr, sc = 1 - 2 * (dr < 0), 1 - 2 * (dc < 0)
+            ar, ac = abs(dr), abs(dc)
+            steep = ar > ac
+            a = max(ar, ac)
+            slope = raycast._fixed_slope(a, min(ar, ac), recip)
+            acc = raycast._HALF
+            for k in range(a + 1):
+                m = acc >> 32
+                r = rs + k * sr if steep else rs + m * sr
+                cc = cs + m * sc if steep else cs + k * sc
+                if k == a:  # the end cell (the fixed-point walk lands on it exactly)
+                    r, cc = rows[j], cols[j]
+                ti, tj = (r >> bits) - tr0, (cc >> bits) - tc0
+                if ti != cur_i or tj != cur_j:
+                    t, nf = _own_tile(pool, refcount, table, ti, tj, free, nf)
+                    cur_i, cur_j = ti, tj
+                delta = l_occ if (k == a and hit[j]) else l_free
+                v = pool[t, r & mask, cc & mask] + delta
+                pool[t, r & mask, cc & mask] = min(max(v, lo), hi)
+                acc += slope
+    return n, nf
+
+
+class TileMaps:
+    """The maps of N particles: one tile pool, one table of tile references per particle.
+
+    Parameters
+    ----------
+    n : int
+        Number of particles.
+    resolution : float
+        Cell size, m.
+    tile_size : int
+        Tile side in cells, a power of two.
+    l_occ, l_free, l_clamp : float
+        Log-odds update and clamping (see :class:`toolkit.grid.logodds.LogOddsGrid`).
+    """
+
+    def __init__(self, n: int, resolution: float, tile_size: int = 32, l_occ: float = 0.85,
+                 l_free: float = -0.4, l_clamp: float = 5.0, capacity: int = 256):
+        if tile_size & (tile_size - 1):
+            raise ValueError("tile_size must be a power of two")
+        self.resolution, self.tile_size = resolution, tile_size
+        self.bits = tile_size.bit_length() - 1
+        self.l_occ, self.l_free, self.l_clamp = l_occ, l_free, l_clamp
+        self.pool = np.zeros((capacity, tile_size, tile_size), np.float32)
+        self.refcount = np.zeros(capacity, np.int32)
+        self.tables = np.full((n, 1, 1), -1, np.int32)
+        self.tile_row0 = self.tile_col0 = 0
+        self._free = np.arange(capacity - 1, -1, -1, dtype=np.int64)
+        self._n_free = capacity
+
+    @property
+    def n(self) -> int:
+        """Number of particles."""
+        return self.tables.shape[0]
+
+    def tile_of(self, xy: np.ndarray) -> np.ndarray:
+        """Tile ``(row, col)`` of world points, shape (..., 2) int64."""
+        cells = np.floor(np.asarray(xy)[..., ::-1] * (1.0 / self.resolution)).astype(np.int64)
+        return cells >> self.bits
+
+    def cover(self, lo_xy: np.ndarray, hi_xy: np.ndarray) -> None:
+        """Grow every table to cover the box ``lo_xy .. hi_xy`` (world, m), with a margin."""
+        (r_lo, c_lo), (r_hi, c_hi) = self.tile_of(lo_xy), self.tile_of(hi_xy)
+        _, h, w = self.tables.shape
+        if (r_lo >= self.tile_row0 and c_lo >= self.tile_col0 and
+                r_hi < self.tile_row0 + h and c_hi < self.tile_col0 + w):
+            return
+        r0 = min(self.tile_row0, r_lo - TABLE_MARGIN)
+        c0 = min(self.tile_col0, c_lo - TABLE_MARGIN)
+        r1 = max(self.tile_row0 + h, r_hi + 1 + TABLE_MARGIN)
+        c1 = max(self.tile_col0 + w, c_hi + 1 + TABLE_MARGIN)
+        tables = np.full((self.n, r1 - r0, c1 - c0), -1, np.int32)
+        a, b = self.tile_row0 - r0, self.tile_col0 - c0
+        tables[:, a:a + h, b:b + w] = self.tables
+        self.tables, self.tile_row0, self.tile_col0 = tables, r0, c0
+
+    def _grow_pool(self, extra: int) -> None:
+        cap = len(self.pool)
+        new_cap = max(2 * cap, cap + extra)
+        pool = np.zeros((new_cap, self.tile_size, self.tile_size), np.float32)
+        pool[:cap] = self.pool
+        self.pool = pool
+        self.refcount = np.concatenate([self.refcount, np.zeros(new_cap - cap, np.int32)])
+        self._refresh_free()
+
+    def _refresh_free(self) -> None:
+        self._free = np.flatnonzero(self.refcount == 0)[::-1].astype(np.int64)
+        self._n_free = len(self._free)
+
+    def integrate(self, poses: np.ndarray, local: np.ndarray, hit: np.ndarray,
+                  only: int | None = None) -> None:
+        """Add one scan, seen from each particle's pose, to that particle's map.
+
+        Parameters
+        ----------
+        poses : ndarray, shape (N, 3)
+            One pose per particle, world frame.
+        local : ndarray, shape (B, 2)
+            Beam end points in the robot frame, m (no-returns cut to free-space rays).
+        hit : ndarray of bool, shape (B,)
+        only : int, optional
+            Update this particle's map alone.
+        """
+        reach = np.abs(local).max(initial=0.0) + 2 * self.resolution
+        self.cover(poses[:, :2].min(axis=0) - reach, poses[:, :2].max(axis=0) + reach)
+        poses = np.ascontiguousarray(poses, dtype=np.float64)
+        lx, ly = np.ascontiguousarray(local[:, 0]), np.ascontiguousarray(local[:, 1])
+        hit = np.ascontiguousarray(hit, dtype=np.bool_)
+        start, stop = (0, self.n) if only is None else (only, only + 1)
+        while start < stop:
+            start, nf = integrate_kernel(
+                self.pool, self.refcount, self.tables, self.tile_row0, self.tile_col0,
+                self.bits, self._free, self._n_free, start, stop, poses, lx, ly, hit,
+                1.0 / self.resolution, _RECIP, self.l_occ, self.l_free, -self.l_clamp,
+                self.l_clamp)
+            self._n_free = nf
+            if start < stop:
+                self._grow_pool(self.tables[0].size)
+
+    def resample(self, indices: np.ndarray) -> None:
+        """Particle ``i`` takes the map of particle ``indices[i]``: references are copied."""
+        self.tables = self.tables[np.asarray(indices)]
+        self.refresh_refcounts()
+
+    def refresh_refcounts(self) -> None:
+        """Recount the references to every pool slot and rebuild the free list."""
+        used = self.tables[self.tables >= 0]
+        self.refcount = np.bincount(used, minlength=len(self.pool)).astype(np.int32)
+        self._refresh_free()
+
+    def distinct_tiles(self) -> int:
+        """Pool tiles referenced by at least one particle."""
+        return int(np.count_nonzero(self.refcount))
+
+    def referenced_tiles(self) -> int:
+        """Tile references over all particles (what N unshared maps would hold)."""
+        return int(np.count_nonzero(self.tables >= 0))
+
+    def grid(self, i: int) -> LogOddsGrid:
+        """Particle ``i``'s map as a dense :class:`~toolkit.grid.logodds.LogOddsGrid`."""
+        t = self.tile_size
+        table = self.tables[i]
+        h, w = table.shape
+        dense = np.zeros((h * t, w * t), np.float32)
+        for a, b in zip(*np.nonzero(table >= 0)):
+            dense[a * t:(a + 1) * t, b * t:(b + 1) * t] = self.pool[table[a, b]]
+        res = self.resolution
+        spec = GridSpec(res, (self.tile_col0 * t * res, self.tile_row0 * t * res), dense.shape)
+        return LogOddsGrid(spec, dense, l_occ=self.l_occ, l_free=self.l_free,
+                           l_min=-self.l_clamp, l_max=self.l_clamp)

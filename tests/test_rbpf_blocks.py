@@ -1,0 +1,244 @@
+"""Building blocks of the rbpf backend against their definitions: resampling, optimisers,
+motion models, copy-on-write maps and the scan likelihood."""
+
+import numpy as np
+import pytest
+
+from backends.rbpf import motion, optimisers, resampling
+from backends.rbpf.likelihood import ScanModel
+from backends.rbpf.maps import TileMaps
+from toolkit import se2
+from toolkit.grid.logodds import log_odds_grid
+from toolkit.grid.beams import Beams
+
+WEIGHTS = np.array([0.05, 0.4, 0.1, 0.3, 0.15])
+
+
+# --- resampling ---------------------------------------------------------------------------
+
+@pytest.mark.parametrize("name", sorted(resampling.SCHEMES))
+def test_scheme_shape_determinism_and_expected_copies(name):
+    scheme = resampling.SCHEMES[name]
+    a = scheme(WEIGHTS, np.random.default_rng(3))
+    assert a.shape == (5,) and np.all(np.diff(a) >= 0) and a.min() >= 0 and a.max() < 5
+    assert np.array_equal(a, scheme(WEIGHTS, np.random.default_rng(3)))
+    rng = np.random.default_rng(0)
+    counts = np.array([np.bincount(scheme(WEIGHTS, rng), minlength=5) for _ in range(4000)])
+    assert np.all(counts.sum(axis=1) == 5)
+    np.testing.assert_allclose(counts.mean(axis=0), 5 * WEIGHTS, atol=0.06)
+
+
+def test_systematic_and_residual_copies_are_floor_or_ceil():
+    rng = np.random.default_rng(1)
+    for name in ("systematic", "residual"):
+        for _ in range(200):
+            c = np.bincount(resampling.SCHEMES[name](WEIGHTS, rng), minlength=5)
+            assert np.all(c >= np.floor(5 * WEIGHTS))
+            if name == "systematic":
+                assert np.all(c <= np.ceil(5 * WEIGHTS))
+
+
+def test_multinomial_copies_are_binomial():
+    rng = np.random.default_rng(2)
+    counts = np.array([np.bincount(resampling.multinomial(WEIGHTS, rng), minlength=5)
+                       for _ in range(4000)])
+    np.testing.assert_allclose(counts.var(axis=0), 5 * WEIGHTS * (1 - WEIGHTS), rtol=0.12)
+
+
+def test_effective_sample_size_formula():
+    assert resampling.effective_sample_size(np.full(8, 1 / 8)) == pytest.approx(8)
+    assert resampling.effective_sample_size(np.eye(4)[2]) == pytest.approx(1)
+    assert resampling.effective_sample_size(WEIGHTS) == pytest.approx(1 / np.sum(WEIGHTS**2))
+    w = resampling.normalise_log_weights(np.log(WEIGHTS) + 1000.0)
+    np.testing.assert_allclose(w, WEIGHTS)
+
+
+def test_selective_resampling_threshold():
+    rng = np.random.default_rng(0)
+    w = np.array([0.7, 0.1, 0.1, 0.1])  # N_eff = 1 / 0.52 = 1.923
+    idx, n_eff = resampling.selective_resample(w, rng, threshold=0.5)
+    assert idx is not None and n_eff == pytest.approx(1 / 0.52)
+    idx, _ = resampling.selective_resample(w, rng, threshold=1.9 / 4)
+    assert idx is None
+
+
+# --- optimisers ---------------------------------------------------------------------------
+
+def _swarm(n=6, seed=0):
+    rng = np.random.default_rng(seed)
+    poses = rng.normal(0, 0.2, (n, 3))
+    return optimisers.Swarm(poses, rng.normal(0, 1, n), np.zeros(n))
+
+
+def test_firefly_moves_toward_pbest_by_beta_times_difference():
+    s = _swarm()
+    best = 2
+    moved = optimisers.firefly_step(s.poses, best, beta0=0.8, gamma=1.5, alpha=0.0,
+                                    rng=np.random.default_rng(0))
+    diff = s.poses[best] - s.poses
+    diff[:, 2] = se2.wrap_angle(diff[:, 2])
+    beta = 0.8 * np.exp(-1.5 * np.sum(diff**2, axis=1))
+    np.testing.assert_allclose(moved, s.poses + beta[:, None] * diff, atol=1e-12)
+    np.testing.assert_array_equal(moved[best], s.poses[best])
+
+
+def test_firefly_alpha_step_is_uniform_in_half_alpha():
+    poses = np.zeros((2000, 3))
+    moved = optimisers.firefly_step(poses, 0, 1.0, 1.0, 0.01, np.random.default_rng(0))
+    noise = moved[1:]
+    assert np.all(np.abs(noise) <= 0.005) and noise.std() == pytest.approx(0.01 / 12**0.5, 0.05)
+
+
+def test_firefly_brightness_is_weight_and_reweights():
+    s = _swarm()
+    best = int(np.argmax(s.log_weights))
+    target = s.poses[best].copy()
+
+    def score(poses, owners):  # a likelihood peaked at pbest's pose
+        return -np.sum((poses - target) ** 2, axis=1)
+
+    s.log_likelihood = score(s.poses, np.arange(6))
+    before = s.log_weights.copy()
+    out = optimisers.firefly(s, score, np.random.default_rng(0), iterations=1, alpha=0.0)
+    assert out.evaluations == 5
+    np.testing.assert_array_equal(out.poses[best], target)
+    assert np.all(out.log_weights >= before - 1e-12)  # every move closed in on the peak
+    np.testing.assert_allclose(out.log_likelihood, score(out.poses, np.arange(6)))
+
+
+def _quadratic(poses, owners):
+    return -10 * ((poses[:, 0] - 0.1) ** 2 + (poses[:, 1] + 0.05) ** 2 + 4 * poses[:, 2] ** 2)
+
+
+def test_gradient_descent_decreases_a_smooth_cost():
+    s = _swarm(n=5)
+    s.log_likelihood = _quadratic(s.poses, np.arange(5))
+    before = -s.log_likelihood.copy()
+    out = optimisers.gradient_descent(s, _quadratic, budget=200, step=0.05, theta_scale=1.0)
+    after = -_quadratic(out.poses, np.arange(5))
+    assert np.all(after < before) and np.all(after < 0.1 * before)
+    np.testing.assert_allclose(-out.log_likelihood, after)
+
+
+def test_aco_samples_from_the_archive_gaussian_kernel():
+    poses = np.array([[0.0, 0.0, 0.0], [1.0, 0.0, 0.1], [0.0, 2.0, -0.1], [3.0, 1.0, 0.2]])
+    log_w = np.array([0.0, 3.0, 1.0, 2.0])  # ranks: 1, 3, 2, 0
+    ants, guides = optimisers.aco_sample(poses, log_w, 40000, q=0.5, xi=0.85,
+                                         rng=np.random.default_rng(0))
+    p = optimisers.aco_weights(4, 0.5)
+    freq = np.bincount(guides, minlength=4) / len(guides)
+    np.testing.assert_allclose(freq[[1, 3, 2, 0]], p, atol=0.01)
+    for l in range(4):
+        sigma = 0.85 * np.abs(poses - poses[l]).sum(axis=0) / 3
+        mine = ants[guides == l]
+        np.testing.assert_allclose(mine.mean(axis=0), poses[l], atol=4 * sigma.max() / len(mine)**0.5)
+        np.testing.assert_allclose(mine.std(axis=0), sigma, rtol=0.05)
+
+
+def test_equal_evaluation_budgets():
+    n, it = 7, 10
+    budget = optimisers.evaluation_budget(n, it)
+    assert budget == it * (n - 1)
+    ff = optimisers.firefly(_swarm(n), _quadratic, np.random.default_rng(0), iterations=it)
+    aco = optimisers.ant_colony(_swarm(n), _quadratic, np.random.default_rng(0), budget)
+    gd = optimisers.gradient_descent(_swarm(n), _quadratic, budget)
+    assert ff.evaluations == aco.evaluations == budget
+    assert budget - 4 < gd.evaluations <= budget
+
+
+# --- motion models --------------------------------------------------------------------------
+
+@pytest.mark.parametrize("u", [[0.3, 0.05, 0.2], [-0.2, 0.01, -0.1], [0.0, 0.0, 0.4]])
+def test_zero_noise_reproduces_odometry(u):
+    poses = np.array([[1.0, 2.0, 0.5], [-1.0, 0.0, -2.0]])
+    out = motion.sample_odometry(poses, np.array(u), (0, 0, 0, 0), np.random.default_rng(0))
+    np.testing.assert_allclose(out, se2.compose(poses, np.array(u)), atol=1e-12)
+
+
+def test_odometry_sampling_matches_the_model_moments():
+    u, alphas = np.array([0.4, 0.1, 0.3]), (0.1, 0.05, 0.08, 0.02)
+    start = np.array([0.5, -0.5, 1.0])
+    out = motion.sample_odometry(np.tile(start, (60000, 1)), u, alphas, np.random.default_rng(0))
+    parts = motion.decompose(se2.between(start, out))  # rot1, trans, rot2 of each sample
+    model = motion.decompose(u)
+    np.testing.assert_allclose(parts.mean(axis=0), model, atol=2e-3)
+    np.testing.assert_allclose(parts.var(axis=0), motion.variances(model, alphas), rtol=0.03)
+
+
+def test_odometry_likelihood_peaks_at_the_odometry_and_is_gaussian():
+    u, alphas, prev = np.array([0.4, 0.1, 0.3]), (0.1, 0.05, 0.08, 0.02), np.zeros(3)
+    at = se2.compose(prev, u)
+    near = at + np.array([[0, 0, 0], [0.02, 0, 0], [0, 0.02, 0], [0, 0, 0.02]])
+    ll = motion.log_likelihood_odometry(near, prev, u, alphas)
+    assert np.argmax(ll) == 0
+    var = motion.variances(motion.decompose(u), alphas) + motion.VARIANCE_FLOOR
+    assert ll[0] == pytest.approx(-0.5 * np.sum(np.log(2 * np.pi * var)))
+
+
+def test_three_wheeled_zero_noise_follows_the_arc():
+    u = motion.arc_increment(np.array([0.5]), np.array([0.2]), 0.15)[0]
+    poses = np.array([[1.0, 1.0, 0.3]])
+    out = motion.sample_three_wheeled(poses, u, (0, 0, 0, 0), 0.15, np.random.default_rng(0))
+    np.testing.assert_allclose(out, se2.compose(poses, u), atol=1e-9)
+    assert u[2] == pytest.approx(0.5 * np.sin(0.2) / 0.15)  # gamma = ds / r, r = d / sin(a)
+
+
+# --- copy-on-write maps and the likelihood ---------------------------------------------------
+
+def _scan(n=90, radius=2.0):
+    a = np.linspace(-np.pi / 2, np.pi / 2, n)
+    return np.column_stack([radius * np.cos(a), radius * np.sin(a)]), np.ones(n, bool)
+
+
+def test_tile_maps_match_the_toolkit_log_odds_grid():
+    local, hit = _scan()
+    hit[::7] = False
+    poses = np.array([[0.31, -0.42, 0.3], [1.1, 0.2, 1.2]])
+    maps = TileMaps(1, 0.05, tile_size=16)
+    for p in poses:
+        maps.integrate(p[None], local, hit)
+    mine = maps.grid(0)
+    beams = Beams(local=np.broadcast_to(local, (2,) + local.shape).copy(),
+                  hit=np.broadcast_to(hit, (2, len(hit))).copy())
+    ref = log_odds_grid(poses, beams, resolution=0.05)
+    (r0, c0), (h, w) = ref.spec.offset, ref.spec.shape
+    (m0, n0) = mine.spec.offset
+    np.testing.assert_array_equal(mine.log_odds[r0 - m0:r0 - m0 + h, c0 - n0:c0 - n0 + w],
+                                  ref.log_odds)
+    assert np.count_nonzero(mine.log_odds) == np.count_nonzero(ref.log_odds)
+
+
+def test_copy_on_write_leaves_other_particles_unchanged():
+    local, hit = _scan()
+    maps = TileMaps(4, 0.05, tile_size=32)
+    maps.integrate(np.zeros((4, 3)), local, hit, only=0)
+    maps.resample(np.zeros(4, int))
+    one_map = maps.distinct_tiles()
+    assert maps.referenced_tiles() == 4 * one_map
+    before = [maps.grid(i).log_odds.copy() for i in range(4)]
+    maps.integrate(np.array([[0.5, 0.3, 0.4]] * 4), local, hit, only=2)
+    for i in (0, 1, 3):
+        np.testing.assert_array_equal(maps.grid(i).log_odds, before[i])
+    assert not np.array_equal(maps.grid(2).log_odds, before[2])
+    assert one_map < maps.distinct_tiles() <= 2 * one_map + 4
+
+
+def _room(n=180, half=2.013):
+    """A scan of a square room (half-width ``half``) from its centre, 270 degrees."""
+    a = np.linspace(-0.75 * np.pi, 0.75 * np.pi, n)
+    r = half / np.maximum(np.abs(np.cos(a)), np.abs(np.sin(a)))
+    return np.column_stack([r * np.cos(a), r * np.sin(a)]), np.ones(n, bool)
+
+
+def test_scan_likelihood_prefers_the_true_pose():
+    local, hit = _room()
+    maps = TileMaps(1, 0.05)
+    for _ in range(3):
+        maps.integrate(np.zeros((1, 3)), local, hit)
+    model = ScanModel(local, maps, sigma=0.075, kernel=1)
+    cand = np.array([[0, 0, 0], [0.06, 0, 0], [0, 0.06, 0], [0, 0, 0.05]], float)
+    ll, matched = model.log_likelihood(cand, np.zeros(4, int))
+    assert np.argmax(ll) == 0 and matched[0] >= 0.9 * len(local)
+    pose, _, _ = model.hill_climb(np.array([[0.04, -0.03, 0.03]]), 0.05, 0.05, 5)
+    np.testing.assert_allclose(pose[0], 0.0, atol=0.02)
+    assert model.overlap(np.zeros(3), 0, 10) < model.overlap(cand[1], 0, 10)
