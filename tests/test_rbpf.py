@@ -113,3 +113,10 @@ def test_update_thresholds_skip_scans_and_fill_in_by_odometry(loop):
     k = next(i for i in range(1, len(log) - 1) if i not in steps and i + 1 not in steps)
     np.testing.assert_allclose(se2.between(est.trajectory.poses[k], est.trajectory.poses[k + 1]),
                                log.odometry[k], atol=1e-9)
+
+
+def test_gmapping_style_matching_without_the_correlative_seed_still_tracks(loop):
+    log = loop.head(200)
+    est = RbpfBackend(RbpfConfig(seed_search="none", match_start="sample", coarse_kernel=3,
+                                 **FAST)).run(log, np.random.default_rng(1))
+    assert ate(log.reference, est.trajectory).rmse < 0.06

@@ -242,3 +242,87 @@ def test_scan_likelihood_prefers_the_true_pose():
     pose, _, _ = model.hill_climb(np.array([[0.04, -0.03, 0.03]]), 0.05, 0.05, 5)
     np.testing.assert_allclose(pose[0], 0.0, atol=0.02)
     assert model.overlap(np.zeros(3), 0, 10) < model.overlap(cand[1], 0, 10)
+
+
+def test_occupied_points_are_the_occupied_cell_centres_in_the_box():
+    local, hit = _room()
+    maps = TileMaps(2, 0.05, tile_size=16)
+    maps.integrate(np.array([[0.0, 0.0, 0.0], [0.3, 0.0, 0.0]]), local, hit, only=0)
+    pts = maps.occupied_points(0, np.array([0.5, 0.0]), 1.8)
+    g = maps.grid(0)
+    rows, cols = np.nonzero(g.log_odds > 0)
+    x0, y0 = g.spec.origin
+    cx, cy = x0 + (cols + 0.5) * 0.05, y0 + (rows + 0.5) * 0.05
+    inside = (np.abs(cx - 0.5) <= 1.8) & (np.abs(cy) <= 1.8)
+    assert inside.sum() > 20 and (~inside).sum() > 20
+    np.testing.assert_allclose(np.sort(pts[:, 0] + 10 * pts[:, 1]),
+                               np.sort(cx[inside] + 10 * cy[inside]), atol=1e-9)
+    assert len(maps.occupied_points(1, np.zeros(2), 5.0)) == 0  # particle 1: nothing mapped
+
+
+def test_parallel_and_serial_scores_agree():
+    from backends.rbpf import likelihood
+    local, hit = _room()
+    maps = TileMaps(3, 0.05)
+    maps.integrate(np.array([[0, 0, 0], [0.05, 0, 0.02], [0, 0.04, -0.03]], float), local, hit)
+    model = ScanModel(local, maps, sigma=0.075, kernel=1)
+    rng = np.random.default_rng(0)
+    poses = rng.normal(0, 0.05, (likelihood.PARALLEL_MIN_POSES + 5, 3))
+    owners = rng.integers(0, 3, len(poses))
+    ll, matched = model.log_likelihood(poses, owners)
+    one = [model.log_likelihood(poses[i:i + 1], owners[i:i + 1]) for i in range(len(poses))]
+    np.testing.assert_array_equal(ll, np.concatenate([o[0] for o in one]))
+    np.testing.assert_array_equal(matched, np.concatenate([o[1] for o in one]))
+
+
+def test_hill_climb_prior_pulls_toward_the_centre():
+    local, hit = _room()
+    maps = TileMaps(1, 0.05)
+    for _ in range(3):
+        maps.integrate(np.zeros((1, 3)), local, hit)
+    model = ScanModel(local, maps, sigma=0.075, kernel=1)
+    start = np.array([[0.04, -0.03, 0.03]])
+    plain, ll0, _ = model.hill_climb(start, 0.05, 0.05, 5)
+    weak, _, _ = model.hill_climb(start, 0.05, 0.05, 5, centres=start,
+                                  prior_variance=np.full(3, 1e6))
+    np.testing.assert_allclose(weak, plain, atol=1e-12)  # a flat prior changes nothing
+    centre = np.array([[0.3, 0.2, 0.1]])
+    strong, ll, _ = model.hill_climb(start, 0.05, 0.05, 5, centres=centre,
+                                     prior_variance=np.full(3, 1e-8))
+    np.testing.assert_allclose(strong, centre, atol=0.01)
+    np.testing.assert_allclose(ll, model.log_likelihood(strong, np.zeros(1, int))[0])
+
+
+def test_fuse_correction_keeps_what_the_scan_constrains():
+    from backends.rbpf.filter import fuse_correction, odometry_covariance
+    inc, alphas = np.array([1.0, 0.0, 0.0]), (0.05, 0.01, 0.02, 0.005)
+    c = np.array([0.2, 0.1, 0.15])
+    tight = fuse_correction(c, np.eye(3) * 1e-9, 0.0, inc, alphas)
+    np.testing.assert_allclose(tight, c, rtol=1e-5)
+    loose = fuse_correction(c, np.eye(3) * 1e6, 0.0, inc, alphas)
+    np.testing.assert_allclose(loose, 0.0, atol=1e-6)
+    # a corridor along world y, robot heading +90 deg: robot x is unconstrained
+    corridor = np.diag([1e-9, 1e6, 1e-9])
+    fused = fuse_correction(c, corridor, np.pi / 2, inc, alphas)
+    np.testing.assert_allclose(fused, [0.0, 0.1, 0.15], atol=1e-5)
+    prior = odometry_covariance(inc, alphas)
+    assert prior[0, 0] == pytest.approx(0.02 + motion.VARIANCE_FLOOR[0])
+
+
+def test_correlative_correction_recovers_a_large_odometry_error():
+    from backends.rbpf.config import RbpfConfig
+    from backends.rbpf.filter import ParticleFilter
+    room, _ = _room(n=270)
+    wall = np.column_stack([np.linspace(0.5, 1.5, 40), np.full(40, 1.0)])  # breaks symmetry
+    world = np.vstack([room, wall])
+    config = RbpfConfig(particles=4)
+    pf = ParticleFilter(config, np.zeros(3), np.random.default_rng(0))
+    for _ in range(3):
+        pf.maps.integrate(pf.poses, world, np.ones(len(world), bool))
+    odometry = np.array([0.5, 0.0, 0.0])
+    error = np.array([0.1, 0.0, 0.2])  # 10 cm and 11 degrees: outside the hill climber's basin
+    truth = se2.compose(odometry, error)
+    model = ScanModel(se2.transform_points(se2.inverse(truth), world), pf.maps, config.sigma,
+                      config.kernel)
+    correction = pf.correlative_correction(model, odometry)
+    np.testing.assert_allclose(correction, error, atol=0.02)

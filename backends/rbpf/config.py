@@ -66,11 +66,36 @@ class RbpfConfig(BackendConfig):
         "tempering; 1: none; not in the paper).")
     # Scan matching of the improved proposal (gmapping's hill climbing).
     match_start: Literal["prediction", "sample"] = Field(
-        "sample", description="Hill climbing starts at a motion-model sample (gmapping's code; "
-        "freiburg-101: 0.054 m ATE) or at the odometry prediction x ⊕ u (0.14-0.29 m).")
+        "prediction", description="Hill climbing starts at the odometry prediction x ⊕ u or at "
+        "a motion-model sample (gmapping's code), either corrected by seed_search. With the "
+        "correlative seed, 'prediction' is best (30 particles, seed 0: freiburg-101 0.049 m, "
+        "aces 0.69 m; 'sample' 3.1 m on aces: the sample's rotation noise on turns in place "
+        "leaves the fine basin); without it 'sample' (fr101 0.054 m, prediction 0.14-0.29 m).")
+    seed_search: Literal["correlative", "none"] = Field(
+        "correlative", description="'correlative': before hill climbing, one correlative "
+        "search (Olson 2009, toolkit.scanmatch) of the scan against the occupied cells of the "
+        "best particle's map around its odometry prediction; every particle's hill climbing "
+        "then starts from its own start composed with that correction. Robust to odometry "
+        "errors far outside the hill climber's basin (aces: up to 14 deg and 0.38 m per step; "
+        "not in the paper). 'none': start at the start pose (gmapping).")
+    seed_window_xy: float = Field(
+        0.4, ge=0, description="Correlative search half-width in x and y, m (not in the paper).")
+    seed_window_theta: float = Field(
+        0.3, ge=0, description="Correlative search half-width in theta, rad (not in the paper).")
+    seed_theta_step: float | None = Field(
+        None, gt=0, description="Correlative search step in theta, rad; None: the matcher's "
+        "resolution / longest range. 0.01 is 30 % faster but lost accuracy (fr101 0.062 m "
+        "against 0.049 m, aces 4.2 m against 0.69 m; not in the paper).")
     coarse_kernel: int = Field(
-        3, ge=0, le=8, description="Kernel of a first, coarse hill-climbing pass (steps x2, "
-        "2 halvings) that widens the basin of the match; 0: no coarse pass (not in the paper).")
+        0, ge=0, le=8, description="Kernel of a first, coarse hill-climbing pass (steps x2, "
+        "2 halvings) that widens the basin of the match; 0: no coarse pass. It was needed "
+        "without seed_search (3: fr101 0.054 m) and costs 3x the fine pass; with the "
+        "correlative seed it is not (not in the paper).")
+    match_prior: bool = Field(
+        False, description="Hill climbing maximises p(z | m, x) p(x | x', u) (the mode of the "
+        "improved proposal's target, the odometry model as a Gaussian around the prediction) "
+        "instead of p(z | m, x) alone (gmapping), so that it does not slide along corridors "
+        "where the scan does not constrain the pose. Off: with the default alphas (1 cm floor on turns in place) it made aces worse, 6.97 m against 4.2 m (30 particles, seed 0; not in the paper).")
     match_step_xy: float = Field(0.05, gt=0, description="Initial hill-climbing step, m.")
     match_step_theta: float = Field(0.05, gt=0, description="Initial hill-climbing step, rad.")
     match_refinements: int = Field(

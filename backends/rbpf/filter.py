@@ -27,6 +27,8 @@ from backends.rbpf.config import RbpfConfig
 from backends.rbpf.likelihood import ScanModel
 from backends.rbpf.maps import TileMaps
 from backends.rbpf.resampling import normalise_log_weights, selective_resample
+from toolkit import se2
+from toolkit.scanmatch import ScanMatchConfig, ScanMatcher
 
 #: Offsets of the K-point grid, in units of the sample ranges: 3 x 3 x 3 = 27 points.
 _GRID = np.stack(np.meshgrid(*([np.array([-1.0, 0.0, 1.0])] * 3), indexing="ij"),
@@ -81,6 +83,49 @@ def scan_beams(ranges: np.ndarray, angles: np.ndarray, sensor_max: float,
     return local, hit, points
 
 
+def odometry_covariance(increment: np.ndarray, alphas: tuple[float, float, float, float]
+                        ) -> np.ndarray:
+    """Odometry error covariance (3, 3) in the predicted robot frame: ``diag(var_trans,
+    trans² var_rot1, var_rot1 + var_rot2)`` of Thrun et al.'s model (Table 5.6) plus
+    :data:`motion.VARIANCE_FLOOR`."""
+    parts = motion.decompose(increment)
+    var = motion.variances(parts, alphas)
+    return np.diag([var[1], parts[1] ** 2 * var[0], var[0] + var[2]] + motion.VARIANCE_FLOOR)
+
+
+def fuse_correction(correction: np.ndarray, covariance: np.ndarray, heading: float,
+                    increment: np.ndarray, alphas: tuple[float, float, float, float]
+                    ) -> np.ndarray:
+    """The correction of the odometry prediction after fusing the match with the odometry.
+
+    Product of two Gaussians in the predicted robot frame: the prior ``N(0, S_o)`` of the
+    odometry error and the match ``N(c, S_m)``; its mean is ``S_o (S_o + S_m)^-1 c``.
+    ``S_m`` is the correlative search's covariance (world frame, rotated by ``-heading``),
+    ``S_o`` the odometry model's noise (Thrun et al., Table 5.6) as ``diag(var_trans,
+    trans² var_rot1, var_rot1 + var_rot2)`` plus :data:`motion.VARIANCE_FLOOR`.
+
+    Parameters
+    ----------
+    correction : ndarray, shape (3,)
+        ``c``: the match relative to the prediction, robot frame.
+    covariance : ndarray, shape (3, 3)
+        The match's covariance, world frame.
+    heading : float
+        Predicted heading, rad.
+    increment : ndarray, shape (3,)
+    alphas : tuple of 4 floats
+
+    Returns
+    -------
+    ndarray, shape (3,)
+    """
+    prior = odometry_covariance(increment, alphas)
+    c, s = np.cos(heading), np.sin(heading)
+    rot = np.array([[c, s, 0.0], [-s, c, 0.0], [0.0, 0.0, 1.0]])  # world -> robot
+    match = rot @ covariance @ rot.T
+    return prior @ np.linalg.solve(prior + match, np.asarray(correction, dtype=float))
+
+
 class ParticleFilter:
     """The particle set (poses, log weights, tile maps) and its per-scan update.
 
@@ -102,6 +147,7 @@ class ParticleFilter:
         self.history: list[np.ndarray] = []
         self.parents: list[np.ndarray] = []
         self.diagnostics = Diagnostics()
+        self.seed_evaluations = 0
 
     def first_scan(self, local: np.ndarray, hit: np.ndarray) -> None:
         """Map the first scan from the initial pose (no weighting)."""
@@ -118,6 +164,35 @@ class ParticleFilter:
             return motion.sample_three_wheeled(self.poses, increment, self.alphas,
                                                self.config.wheel_distance, self.rng)
         return motion.sample_odometry(self.poses, increment, self.alphas, self.rng)
+
+    def correlative_correction(self, model: ScanModel, increment: np.ndarray
+                               ) -> np.ndarray | None:
+        """Correction ``c`` (3,) of the odometry prediction by one correlative search.
+
+        The best particle's prediction ``x_b ⊕ u`` is the guess; the reference is the centres
+        of the occupied cells of its map within ``max_range`` of it; the search
+        (:class:`toolkit.scanmatch.ScanMatcher`, no ICP) covers ``seed_window_xy`` and
+        ``seed_window_theta``. ``c = (x_b ⊕ u)^-1 ⊕ x_match``, in the robot frame, so that
+        ``x ⊕ c`` corrects any particle's start ``x``, fused with the odometry prior
+        (:func:`fuse_correction`) so that directions the scan does not constrain (along a
+        corridor) keep the odometry; None when the match fails.
+        """
+        c = self.config
+        best = self.best()
+        guess = se2.compose(self.poses[best], increment)
+        reference = self.maps.occupied_points(best, guess[:2], c.max_range)
+        config = ScanMatchConfig(window_xy=c.seed_window_xy, window_theta=c.seed_window_theta,
+                                 resolution=c.resolution, icp="none", max_range=c.max_range,
+                                 coarse_factor=6, theta_step=c.seed_theta_step)
+        if len(reference) < config.min_points or len(model) < config.min_points:
+            return None
+        points = np.column_stack([model.bx, model.by])
+        result = ScanMatcher(reference, config).match(points, guess)
+        self.seed_evaluations += 1
+        if not result.ok:
+            return None
+        return fuse_correction(se2.between(guess, result.pose), result.covariance, guess[2],
+                               increment, self.alphas)
 
     def improved_proposal(self, model: ScanModel, start: np.ndarray,
                           increment: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
@@ -138,11 +213,20 @@ class ParticleFilter:
         gain = c.likelihood_gain
         seed = start if c.match_start == "sample" else motion.compose_parts(
             self.poses, motion.decompose(increment))
+        if c.seed_search == "correlative":
+            correction = self.correlative_correction(model, increment)
+            if correction is not None:
+                seed, start = se2.compose(seed, correction), se2.compose(start, correction)
         if c.coarse_kernel > 0:
             seed, _, _ = model.hill_climb(seed, 2 * c.match_step_xy, 2 * c.match_step_theta, 2,
                                           kernel=c.coarse_kernel)
+        centres = variance = None
+        if c.match_prior:
+            centres = motion.compose_parts(self.poses, motion.decompose(increment))
+            variance = np.diag(odometry_covariance(increment, self.alphas)) / c.likelihood_gain
         matched_pose, _, hits = model.hill_climb(seed, c.match_step_xy, c.match_step_theta,
-                                                 c.match_refinements)
+                                                 c.match_refinements, centres=centres,
+                                                 prior_variance=variance)
         ok = hits >= c.min_match_fraction * max(len(model), 1)
         spacing = np.array([c.sample_range_xy, c.sample_range_xy, c.sample_range_theta])
         offsets = _GRID * spacing
@@ -164,8 +248,9 @@ class ParticleFilter:
         chol = np.linalg.cholesky(cov)
         draw = np.einsum("nde,ne->nd", chol, self.rng.standard_normal((n, 3)))
         poses = np.where(ok[:, None], matched_pose + mu_off + draw, start)
-        ll_start, _ = model.log_likelihood(start, np.arange(n))
-        log_eta = np.where(ok, log_eta, gain * ll_start)
+        if not ok.all():
+            failed = np.flatnonzero(~ok)
+            log_eta[failed] = gain * model.log_likelihood(start[failed], failed)[0]
         return poses, log_eta, ok
 
     def optimise(self, model: ScanModel, swarm: optimisers.Swarm) -> optimisers.Swarm:

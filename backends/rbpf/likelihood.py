@@ -8,7 +8,8 @@ whose cell one step back along the beam is free (log-odds < 0), and take the squ
 log-likelihood, and ``-d_null² / (2 sigma²)`` when no cell qualifies, with
 ``d_null² = 2 ((k + 1/2) resolution)²`` (the worst in-window distance): a truncated
 likelihood field, robust to unexplained beams. Every kernel scores a batch of poses, each
-against the map of its own particle, in one numba call.
+against the map of its own particle, in one numba call, in parallel over the poses
+(``numba.prange``; each pose is independent, so results do not depend on the threads).
 """
 
 from __future__ import annotations
@@ -17,6 +18,12 @@ import numba
 import numpy as np
 
 from backends.rbpf.maps import TileMaps
+
+
+#: Batches of fewer poses are scored on one thread: starting the threads costs more than
+#: it saves there (the firefly's N - 1 poses per iteration ran 15x slower in parallel with
+#: 2 cores under load).
+PARALLEL_MIN_POSES = 64
 
 
 @numba.njit(inline="always")
@@ -88,10 +95,21 @@ def _score_one(pool, table, tr0, tc0, bits, mask, x, y, t, bx, by, ux, uy, inv, 
     return total, matched
 
 
-@numba.njit(cache=True)
+@numba.njit(cache=True, parallel=True)
 def score_kernel(pool, tables, tr0, tc0, bits, owners, poses, bx, by, ux, uy, inv, res, k,
                  null_d2, out_d2, out_matched):  # pragma: no cover (jit)
     """Sum of capped squared distances of each pose ``m`` against map ``owners[m]``."""
+    mask = (1 << bits) - 1
+    for m in numba.prange(poses.shape[0]):
+        out_d2[m], out_matched[m] = _score_one(
+            pool, tables[owners[m]], tr0, tc0, bits, mask, poses[m, 0], poses[m, 1],
+            poses[m, 2], bx, by, ux, uy, inv, res, k, null_d2)
+
+
+@numba.njit(cache=True)
+def score_kernel_serial(pool, tables, tr0, tc0, bits, owners, poses, bx, by, ux, uy, inv, res, k,
+                 null_d2, out_d2, out_matched):  # pragma: no cover (jit)
+    """(Serial :func:`score_kernel`, for small batches.) Sum of capped squared distances of each pose ``m`` against map ``owners[m]``."""
     mask = (1 << bits) - 1
     for m in range(poses.shape[0]):
         out_d2[m], out_matched[m] = _score_one(
@@ -99,21 +117,30 @@ def score_kernel(pool, tables, tr0, tc0, bits, owners, poses, bx, by, ux, uy, in
             poses[m, 2], bx, by, ux, uy, inv, res, k, null_d2)
 
 
-@numba.njit(cache=True)
+@numba.njit(cache=True, parallel=True)
 def hill_climb_kernel(pool, tables, tr0, tc0, bits, starts, bx, by, ux, uy, inv, res, k,
-                      null_d2, step_xy, step_t, refinements, out, out_d2, out_matched,
-                      out_evals):  # pragma: no cover (jit)
+                      null_d2, step_xy, step_t, refinements, centres, prior, out, out_d2,
+                      out_matched, out_evals):  # pragma: no cover (jit)
     """gmapping's ``ScanMatcher::optimize`` as an opportunistic compass search: from each start,
     try the moves ±x, ±y, ±theta of the current step, beginning with the last successful one,
     and take the first that lowers the cost; when none does, halve the steps — ``refinements``
     times. (gmapping polls all six and takes the best; polling opportunistically reaches the
-    same kind of local optimum with fewer evaluations.)"""
+    same kind of local optimum with fewer evaluations.) The cost is the sum of capped squared
+    distances plus the prior ``sum_a prior[a] e_a²``, ``e`` the pose minus ``centres[p]`` in
+    the frame of ``centres[p]`` (all-zero ``prior``: the scan alone); ``out_d2`` is the scan
+    part."""
     mask = (1 << bits) - 1
-    for p in range(starts.shape[0]):
+    for p in numba.prange(starts.shape[0]):
         table = tables[p]
         x, y, t = starts[p, 0], starts[p, 1], starts[p, 2]
+        gx, gy, gt = centres[p, 0], centres[p, 1], centres[p, 2]
+        gc, gs = np.cos(gt), np.sin(gt)
         best, matched = _score_one(pool, table, tr0, tc0, bits, mask, x, y, t, bx, by, ux, uy,
                                    inv, res, k, null_d2)
+        scan = best
+        ex, ey = gc * (x - gx) + gs * (y - gy), -gs * (x - gx) + gc * (y - gy)
+        et = (t - gt + np.pi) % (2 * np.pi) - np.pi
+        best += prior[0] * ex * ex + prior[1] * ey * ey + prior[2] * et * et
         evals = 1
         sxy, st = step_xy, step_t
         done, last = 0, 0
@@ -126,15 +153,19 @@ def hill_climb_kernel(pool, tables, tr0, tc0, bits, starts, bx, by, ux, uy, inv,
                 ct = t + st * ((d == 4) - (d == 5))
                 v, mt = _score_one(pool, table, tr0, tc0, bits, mask, cx, cy, ct, bx, by, ux,
                                    uy, inv, res, k, null_d2)
+                ex = gc * (cx - gx) + gs * (cy - gy)
+                ey = -gs * (cx - gx) + gc * (cy - gy)
+                et = (ct - gt + np.pi) % (2 * np.pi) - np.pi
+                total = v + prior[0] * ex * ex + prior[1] * ey * ey + prior[2] * et * et
                 evals += 1
-                if v < best:
-                    x, y, t, best, matched, last, moved = cx, cy, ct, v, mt, d, True
+                if total < best:
+                    x, y, t, best, scan, matched, last, moved = cx, cy, ct, total, v, mt, d, True
                     break
             if not moved:
                 sxy, st = sxy / 2, st / 2
                 done += 1
         out[p, 0], out[p, 1], out[p, 2] = x, y, t
-        out_d2[p], out_matched[p], out_evals[p] = best, matched, evals
+        out_d2[p], out_matched[p], out_evals[p] = scan, matched, evals
 
 
 @numba.njit(cache=True)
@@ -210,19 +241,25 @@ class ScanModel:
         poses = np.ascontiguousarray(poses, dtype=np.float64)
         d2, matched = np.empty(len(poses)), np.empty(len(poses), np.int64)
         res = self.maps.resolution
-        score_kernel(*self._args(), np.ascontiguousarray(owners, dtype=np.int64), poses,
+        kernel = score_kernel if len(poses) >= PARALLEL_MIN_POSES else score_kernel_serial
+        kernel(*self._args(), np.ascontiguousarray(owners, dtype=np.int64), poses,
                      self.bx, self.by, self.ux, self.uy, 1.0 / res, res, self.kernel,
                      self.null_d2, d2, matched)
         self.evaluations += len(poses)
         return -d2 * self.inv_2s2, matched
 
     def hill_climb(self, starts: np.ndarray, step_xy: float, step_theta: float,
-                   refinements: int, kernel: int | None = None
+                   refinements: int, kernel: int | None = None,
+                   centres: np.ndarray | None = None, prior_variance: np.ndarray | None = None
                    ) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
         """Scan-match every particle ``i`` from ``starts[i]`` against its own map.
 
         ``kernel`` (default: the model's) widens the search for occupied cells, which widens
         the basin of the match: a coarse pass with a wide kernel, then a fine one.
+        ``centres`` (N, 3) and ``prior_variance`` (3,) add a Gaussian prior: the climb
+        maximises ``log p(z | m, x) - sum_a e_a² / (2 prior_variance[a])``, ``e`` the pose
+        minus the centre in the centre's frame (the odometry prediction: the mode of
+        ``p(z | m, x) p(x | x', u)``). The returned log-likelihood is the scan's alone.
 
         Returns
         -------
@@ -236,9 +273,15 @@ class ScanModel:
         res = self.maps.resolution
         k = self.kernel if kernel is None else kernel
         null_d2 = 2.0 * ((k + 0.5) * res) ** 2
-        hill_climb_kernel(*self._args(), np.ascontiguousarray(starts, dtype=np.float64),
-                          self.bx, self.by, self.ux, self.uy, 1.0 / res, res, k, null_d2,
-                          step_xy, step_theta, refinements, out, d2, matched, evals)
+        starts = np.ascontiguousarray(starts, dtype=np.float64)
+        if centres is None or prior_variance is None:
+            centres, weight = starts, np.zeros(3)
+        else:  # in units of the kernel's cost, sum d²: log-likelihood / inv_2s2
+            weight = 0.5 / (np.asarray(prior_variance, dtype=float) * self.inv_2s2)
+        hill_climb_kernel(*self._args(), starts, self.bx, self.by, self.ux, self.uy, 1.0 / res,
+                          res, k, null_d2, step_xy, step_theta, refinements,
+                          np.ascontiguousarray(centres, dtype=np.float64), weight, out, d2,
+                          matched, evals)
         self.match_evaluations += int(evals.sum())
         return out, -d2 * self.inv_2s2, matched
 

@@ -221,6 +221,16 @@ class TileMaps:
         """Tile references over all particles (what N unshared maps would hold)."""
         return int(np.count_nonzero(self.tables >= 0))
 
+    def occupied_points(self, i: int, center_xy: np.ndarray, radius: float) -> np.ndarray:
+        """Centres of particle ``i``'s occupied cells (log-odds > 0) within the square of
+        half-width ``radius`` around ``center_xy`` (world, m), shape (K, 2)."""
+        inv = 1.0 / self.resolution
+        (cx, cy), r = np.asarray(center_xy, dtype=float), float(radius)
+        return occupied_kernel(self.pool, self.tables[i], self.tile_row0, self.tile_col0,
+                               self.bits, int(np.floor((cy - r) * inv)),
+                               int(np.floor((cy + r) * inv)), int(np.floor((cx - r) * inv)),
+                               int(np.floor((cx + r) * inv)), self.resolution, 0.0)
+
     def grid(self, i: int) -> LogOddsGrid:
         """Particle ``i``'s map as a dense :class:`~toolkit.grid.logodds.LogOddsGrid`."""
         t = self.tile_size
@@ -233,3 +243,38 @@ class TileMaps:
         spec = GridSpec(res, (self.tile_col0 * t * res, self.tile_row0 * t * res), dense.shape)
         return LogOddsGrid(spec, dense, l_occ=self.l_occ, l_free=self.l_free,
                            l_min=-self.l_clamp, l_max=self.l_clamp)
+
+
+@numba.njit(cache=True)
+def occupied_kernel(pool, table, tr0, tc0, bits, r_lo, r_hi, c_lo, c_hi, res,
+                    threshold):  # pragma: no cover (jit)
+    """Centres (K, 2) of the cells of one particle's map with log-odds above ``threshold``
+    in rows ``r_lo .. r_hi``, columns ``c_lo .. c_hi`` (inclusive, world cells)."""
+    size = 1 << bits
+    ti_lo, ti_hi = max((r_lo >> bits) - tr0, 0), min((r_hi >> bits) - tr0, table.shape[0] - 1)
+    tj_lo, tj_hi = max((c_lo >> bits) - tc0, 0), min((c_hi >> bits) - tc0, table.shape[1] - 1)
+    count = 0
+    for ti in range(ti_lo, ti_hi + 1):
+        for tj in range(tj_lo, tj_hi + 1):
+            t = table[ti, tj]
+            if t >= 0:
+                count += np.count_nonzero(pool[t] > threshold)
+    out = np.empty((count, 2))
+    k = 0
+    for ti in range(ti_lo, ti_hi + 1):
+        for tj in range(tj_lo, tj_hi + 1):
+            t = table[ti, tj]
+            if t < 0:
+                continue
+            row0, col0 = (ti + tr0) << bits, (tj + tc0) << bits
+            for i in range(size):
+                r = row0 + i
+                if r < r_lo or r > r_hi:
+                    continue
+                for j in range(size):
+                    cc = col0 + j
+                    if cc < c_lo or cc > c_hi or pool[t, i, j] <= threshold:
+                        continue
+                    out[k, 0], out[k, 1] = (cc + 0.5) * res, (r + 0.5) * res
+                    k += 1
+    return out[:k]
