@@ -23,7 +23,7 @@ def measure(path: str, steps: int) -> dict:
     import backends  # noqa: F401
     from backends.pso_ga import PsoGaBackend, PsoGaConfig
     from toolkit.io import read_carmen
-    from toolkit.runner.memory import peak_rss_mb, reset_peak, rss_mb
+    from toolkit.memory import peak_rss_mb, reset_peak, rss_mb
 
     log = read_carmen(path).head(steps)
     PsoGaBackend(PsoGaConfig(generations=1)).run(log.head(200), np.random.default_rng(0))

@@ -148,3 +148,29 @@ def sha256_of(path: Path) -> str:
         for chunk in iter(lambda: fh.read(1 << 20), b""):
             digest.update(chunk)
     return digest.hexdigest()
+
+
+def shared_carmen_log(file_name: str, needed_by: str) -> Log:
+    """A shared CARMEN log by file name, from the data path (benchmarks and scripts).
+
+    Parameters
+    ----------
+    file_name : str
+        E.g. ``"intel-corrected.log.gz"``, under ``<data path>/carmen/``.
+    needed_by : str
+        What needs it, for the error message (e.g. ``"the scan-matching benchmark"``).
+
+    Raises
+    ------
+    DatasetNotFoundError
+        The file is not under the data path.
+    """
+    from toolkit.datapath import resolve_data_path
+    from toolkit.io import read_carmen
+
+    path = resolve_data_path() / "carmen" / file_name
+    if not path.is_file():
+        raise DatasetNotFoundError(
+            f"{needed_by} needs {path} (the shared CARMEN logs); set SLAMKIT_DATA or "
+            "--data-path to the folder holding carmen/")
+    return read_carmen(path)

@@ -21,9 +21,7 @@ from backends.kiss_icp_odometry.backend import (
     KissICPBackend, lift_scans, make_kiss_icp, matrix_to_pose, pose_to_matrix)
 from backends.kiss_icp_odometry.config import KissICPConfig
 from toolkit import se2
-from toolkit.datapath import resolve_data_path
-from toolkit.errors import DatasetNotFoundError
-from toolkit.io import read_carmen
+from toolkit.datasets import shared_carmen_log
 from toolkit.registry import register_benchmark
 from toolkit.types import Log
 
@@ -35,13 +33,7 @@ REPEATS = 3
 
 def load_benchmark_log() -> Log:
     """intel from the data path, or :class:`DatasetNotFoundError`."""
-    path = resolve_data_path() / "carmen" / LOG_FILE
-    if not path.is_file():
-        raise DatasetNotFoundError(
-            f"the kiss-icp benchmark needs {path} (the shared CARMEN logs); set SLAMKIT_DATA "
-            "or --data-path to the folder holding carmen/")
-    return read_carmen(path)
-
+    return shared_carmen_log(LOG_FILE, "the kiss-icp benchmark")
 
 def direct_poses(frames: list[np.ndarray], odometry: np.ndarray | None,
                  config: KissICPConfig) -> np.ndarray:

@@ -28,10 +28,8 @@ from backends.pso_ga.backend import (ObstacleMap, WindowObjectives, derived_boun
                                      window_objectives_reference)
 from backends.pso_ga.config import PsoGaConfig
 from toolkit import se2
-from toolkit.datapath import resolve_data_path
-from toolkit.errors import DatasetNotFoundError
+from toolkit.datasets import shared_carmen_log
 from toolkit.grid import prepare_beams
-from toolkit.io import read_carmen
 from toolkit.registry import register_benchmark
 
 LOG_FILE = "freiburg-079-corrected.log.gz"
@@ -61,10 +59,7 @@ def bench_pso_ga(repeats: int = 3, seed: int = 0) -> dict[str, Any]:
         ``local_speedup``, ``window_steps``, ``offspring``, ``particles``, ``max_abs_difference``
         (largest difference of any objective between the two paths).
     """
-    path = resolve_data_path() / "carmen" / LOG_FILE
-    if not path.is_file():
-        raise DatasetNotFoundError(f"the pso-ga benchmark needs {path} (the shared CARMEN logs)")
-    log = read_carmen(path)
+    log = shared_carmen_log(LOG_FILE, "the pso-ga benchmark")
     cfg = PsoGaConfig()
     rng = np.random.default_rng(seed)
     poses = log.reference.poses

@@ -13,7 +13,6 @@ from __future__ import annotations
 
 import numpy as np
 
-from toolkit import se2
 
 #: Rows of the error amounts and of the means in a chromosome.
 ERROR_ROWS = (0, 2, 4)

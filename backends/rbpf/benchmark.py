@@ -14,47 +14,17 @@ import numpy as np
 
 from backends.rbpf.backend import RbpfBackend
 from backends.rbpf.config import RbpfConfig
-from toolkit.datapath import resolve_data_path
-from toolkit.errors import DatasetNotFoundError
-from toolkit.io import read_carmen
+from toolkit.datasets import shared_carmen_log
+from toolkit.memory import peak_rss_mb, reset_peak, rss_mb
 from toolkit.registry import register_benchmark
 from toolkit.types import Log
 
 logger = logging.getLogger(__name__)
 
 
-# The runner's memory probe (toolkit/runner/memory.py), restated: backends may not import the
-# runner layer (tests/test_layers.py).
-def reset_peak() -> bool:
-    """Reset the kernel's peak-RSS mark (``VmHWM``); False where the OS does not allow it."""
-    try:
-        with open("/proc/self/clear_refs", "w") as fh:
-            fh.write("5")
-        return True
-    except OSError:
-        return False
-
-
-def _status_mb(field: str) -> float | None:
-    try:
-        with open("/proc/self/status") as fh:
-            for line in fh:
-                if line.startswith(field + ":"):
-                    return int(line.split()[1]) / 1024.0  # kB
-    except OSError:
-        pass
-    return None
-
-
 def load_log(name: str) -> Log:
     """The shared CARMEN log ``name`` (e.g. ``"intel"``), or :class:`DatasetNotFoundError`."""
-    path = resolve_data_path() / "carmen" / f"{name}-corrected.log.gz"
-    if not path.is_file():
-        raise DatasetNotFoundError(
-            f"the rbpf benchmark needs {path} (the shared CARMEN logs); set SLAMKIT_DATA or "
-            "--data-path to the folder holding carmen/")
-    return read_carmen(path)
-
+    return shared_carmen_log(f"{name}-corrected.log.gz", "the rbpf benchmark")
 
 @register_benchmark("rbpf", "the rbpf backend on a shared CARMEN log: ms per scan and peak "
                     "memory (params: log, particles, scans, optimiser)")
@@ -91,12 +61,12 @@ def bench_rbpf(log: str = "intel", particles: int = 30, scans: int | None = None
         data = data.head(scans)
     config = RbpfConfig(particles=particles, optimiser=optimiser)
     RbpfBackend(config).run(data.head(min(5, len(data))), np.random.default_rng(seed))
-    before = _status_mb("VmRSS")
+    before = rss_mb()
     reset_peak()
     started = time.perf_counter()
     estimate = RbpfBackend(config).run(data, np.random.default_rng(seed))
     wall = time.perf_counter() - started
-    peak = _status_mb("VmHWM") or float("nan")
+    peak = peak_rss_mb()
     result = {"log": log, "scans": len(data), "particles": particles, "optimiser": optimiser,
               "ms_per_scan": 1000.0 * wall / len(data), "wall_s": wall, "peak_rss_mb": peak,
               "rss_before_mb": before, "mean_n_eff": estimate.diagnostics["mean_n_eff"],

@@ -27,15 +27,13 @@ import numba
 import numpy as np
 
 from toolkit import se2
-from toolkit.datapath import resolve_data_path
-from toolkit.errors import DatasetNotFoundError
+from toolkit.datasets import shared_carmen_log
 from toolkit.grid import raycast
 from toolkit.grid.beams import Beams, prepare_beams
 from toolkit.grid.counts import CountGrid
 from toolkit.grid.evaluator import FitnessEvaluator
 from toolkit.grid.fitness import FitnessResult, grid_counts
 from toolkit.grid.spec import GridSpec
-from toolkit.io import read_carmen
 from toolkit.registry import register_benchmark
 
 logger = logging.getLogger(__name__)
@@ -71,13 +69,7 @@ def perturbed_trajectories(start: np.ndarray, increments: np.ndarray, segments: 
 
 def load_benchmark_log():
     """freiburg-079 from the data path, or :class:`DatasetNotFoundError`."""
-    path = resolve_data_path() / "carmen" / LOG_FILE
-    if not path.is_file():
-        raise DatasetNotFoundError(
-            f"the fitness benchmark needs {path} (the shared CARMEN logs); set SLAMKIT_DATA "
-            "or --data-path to the folder holding carmen/")
-    return read_carmen(path)
-
+    return shared_carmen_log(LOG_FILE, "the fitness benchmark")
 
 def _median_s(run, repeats: int) -> tuple[float, Any]:
     times, out = [], None

@@ -23,7 +23,7 @@ from toolkit.backend import Backend, Estimate
 from toolkit.datasets import load_dataset
 from toolkit.io import write_tum
 from toolkit.registry import get_backend, make_backend
-from toolkit.runner import memory
+from toolkit import memory
 from toolkit.runner.manifest import manifest, now_iso
 from toolkit.runner.plan import RunSpec
 from toolkit.types import Log, PoseGraph, Trajectory

@@ -16,9 +16,7 @@ from typing import Any
 import numpy as np
 
 from toolkit import se2
-from toolkit.datapath import resolve_data_path
-from toolkit.errors import DatasetNotFoundError
-from toolkit.io import read_carmen
+from toolkit.datasets import shared_carmen_log
 from toolkit.registry import register_benchmark
 from toolkit.scanmatch.config import ScanMatchConfig
 from toolkit.scanmatch.matcher import match_scans
@@ -32,13 +30,7 @@ LOG_FILE = "intel-corrected.log.gz"
 
 def load_benchmark_log() -> Log:
     """intel from the data path, or :class:`DatasetNotFoundError`."""
-    path = resolve_data_path() / "carmen" / LOG_FILE
-    if not path.is_file():
-        raise DatasetNotFoundError(
-            f"the scan-matching benchmark needs {path} (the shared CARMEN logs); set "
-            "SLAMKIT_DATA or --data-path to the folder holding carmen/")
-    return read_carmen(path)
-
+    return shared_carmen_log(LOG_FILE, "the scan-matching benchmark")
 
 def scan_pairs(log: Log, n_pairs: int) -> list[tuple[np.ndarray, np.ndarray, np.ndarray]]:
     """``(reference points, query points, odometry guess)`` for scans ``k, k + 1``."""
