@@ -1,0 +1,213 @@
+"""Settings of the ``gtsam-pose-graph`` backend: :class:`GtsamPoseGraphConfig`.
+
+Four groups: key scans and output, the odometry edges (scan matching and wheel odometry),
+the noise of matched edges, the loop closures and their checks, and the optimiser. The scan
+matcher (Olson, "Real-time correlative scan matching", ICRA 2009, then point-to-line ICP)
+appears as four :class:`~toolkit.scanmatch.ScanMatchConfig`: consecutive matching, its wide
+retry, the coarse loop search and the fine loop match. The defaults were chosen on the six
+shared CARMEN logs (ATE against their corrected poses) and the simulated office loop.
+"""
+
+from __future__ import annotations
+
+from typing import Literal
+
+from pydantic import Field
+
+from toolkit.backend import BackendConfig
+from toolkit.scanmatch import ScanMatchConfig
+
+
+def _odometry_matcher() -> ScanMatchConfig:
+    return ScanMatchConfig(window_xy=0.4, window_theta=0.35, max_range=30.0)
+
+
+def _odometry_retry() -> ScanMatchConfig:
+    return ScanMatchConfig(resolution=0.1, sigma=0.1, window_xy=1.2, window_theta=0.6,
+                           coarse_factor=8, icp="none", max_range=30.0)
+
+
+def _loop_search() -> ScanMatchConfig:
+    return ScanMatchConfig(resolution=0.1, sigma=0.1, window_xy=0.5, window_theta=0.15,
+                           coarse_factor=8, icp="none", max_range=30.0)
+
+
+def _loop_matcher() -> ScanMatchConfig:
+    return ScanMatchConfig(window_xy=0.2, window_theta=0.05, max_range=30.0)
+
+
+class GtsamPoseGraphConfig(BackendConfig):
+    """A pose graph over key scans, edges from scan matching, optimised by gtsam."""
+
+    # Key scans.
+    key_distance: float = Field(
+        0.3, gt=0,
+        description="A scan becomes a key scan (a graph node) once the wheel odometry has "
+        "travelled this far since the last key scan, m.")
+    key_rotation: float = Field(
+        0.3, gt=0,
+        description="... or turned this much since the last key scan, rad.")
+    interpolation: Literal["odometry", "blend"] = Field(
+        "blend",
+        description="Pose of a scan between key scans: 'odometry', the last key pose composed "
+        "with the wheel odometry since it; 'blend', the same with the mismatch at the next key "
+        "pose spread linearly over the steps in between (no jump at the key; on freiburg-079, "
+        "0.3 m keys, ATE 0.087 instead of 0.095 m; identical where every scan is a key).")
+    # Odometry edges: key scan against the submap of the previous key scans.
+    submap_scans: int = Field(
+        10, ge=1,
+        description="Previous key scans whose points, in the frame of the last key scan, form "
+        "the reference of the consecutive match (1 = scan to scan).")
+    submap_history: float = Field(
+        60.0, ge=0,
+        description="The submap also holds one key scan every submap_history_step metres of "
+        "travel over this many metres before the recent ones: structure seen long ago (far "
+        "walls of an open hall) holds the heading where there are no loops, m.")
+    submap_history_step: float = Field(
+        5.0, gt=0, description="See submap_history, m.")
+    odometry_matcher: ScanMatchConfig = Field(
+        default_factory=_odometry_matcher,
+        description="Matcher of a new key scan against that submap, started from the wheel "
+        "odometry; its window must cover the odometry error between key scans (up to 0.25 "
+        "rad on intel and aces).")
+    odometry_min_score: float = Field(
+        0.25, ge=0, le=1,
+        description="A consecutive match scoring below this (or not ok) gives no matched "
+        "edge: the wheel-odometry edge alone then ties the two nodes.")
+    wheel_edges: Literal["always", "fallback"] = Field(
+        "always",
+        description="'always': every pair of consecutive key nodes also gets a wheel-odometry "
+        "edge, which carries the motion along a corridor where the match cannot; "
+        "'fallback': only where the match failed.")
+    wheel_gate: float = Field(
+        16.0, gt=0,
+        description="A wheel-odometry edge is left out where it disagrees with the match by "
+        "more than this chi-square (3 dof; 16.3 is the 99.9 % point): slipping wheels.")
+    odometry_retry: ScanMatchConfig = Field(
+        default_factory=_odometry_retry,
+        description="Where the consecutive match lands beyond odometry_retry_border of its "
+        "window or scores below odometry_retry_score, this wide coarse search (then the "
+        "loop_matcher's fine match) is tried from the wheel odometry too, and kept if it "
+        "scores higher: the wheel odometry of freiburg-079 is off by 0.6 m at places.")
+    odometry_retry_border: float = Field(
+        0.75, gt=0, le=1, description="See odometry_retry; a fraction of the window.")
+    odometry_retry_score: float = Field(
+        0.35, ge=0, le=1, description="See odometry_retry.")
+    wheel_sigma_xy: float = Field(
+        0.1, gt=0,
+        description="Standard deviation of a wheel-odometry edge in x and y, m (the key-to-key "
+        "wheel error on the shared logs: median 0.05, 95th percentile 0.13 m).")
+    wheel_sigma_theta: float = Field(
+        0.1, gt=0,
+        description="Standard deviation of a wheel-odometry edge in theta, rad (95th "
+        "percentile of the key-to-key error: 3.6-7 degrees).")
+    # Noise of the matched edges.
+    covariance_points: float = Field(
+        30.0, gt=0,
+        description="Effective number of independent points in the match covariance: "
+        "candidates round the match are weighted (s / s_best) ** covariance_points "
+        "(Olson 2009 eq. 14 uses the number of points, far too confident; "
+        "matching.score_covariance). 30 gives chi-square medians near 1 per dof for the "
+        "consecutive matches of aces against its reference increments.")
+    covariance_extent_xy: float = Field(
+        0.4, gt=0, description="Half-width in x and y of the covariance lattice, m.")
+    covariance_extent_theta: float = Field(
+        0.15, gt=0, description="Half-width in theta of the covariance lattice, rad.")
+    min_sigma_xy: float = Field(
+        0.02, gt=0, description="Added (in quadrature) to every matched edge in x and y, m.")
+    min_sigma_theta: float = Field(
+        0.005, gt=0, description="Added (in quadrature) to every matched edge in theta, rad.")
+    # Loop closures.
+    loop_radius: float = Field(
+        3.0, gt=0,
+        description="Old key nodes within this distance plus their search window of the new "
+        "node (on the current estimate) are loop candidates, m.")
+    loop_min_gap: int = Field(
+        20, ge=2, description="... if they are at least this many key nodes older.")
+    loop_candidates: int = Field(
+        2, ge=0,
+        description="At most this many candidates are matched per new key node, nearest first, "
+        "each more than 2 loop_submap_half nodes from those already picked (0: no loops).")
+    loop_submap_half: int = Field(
+        3, ge=0,
+        description="An old node's submap holds its key scan and this many neighbours on each "
+        "side, in the old node's frame.")
+    loop_search: ScanMatchConfig = Field(
+        default_factory=_loop_search,
+        description="First stage of a loop match: a coarse correlative search (no ICP) round "
+        "the current estimate; its window_xy / window_theta are the smallest window, widened "
+        "with the travel that separates the two nodes in the graph (loop_window_growth).")
+    loop_window_growth: float = Field(
+        0.03, ge=0,
+        description="The search window grows by this many metres in x and y per metre of "
+        "travel between the two nodes: their effective resistance in the graph, odometry "
+        "edges counting their travel, loops frontend.LOOP_EDGE_LENGTH (candidates are picked "
+        "on the shortest path, its upper bound). 0.03: the drift of the scan-matched odometry "
+        "before the first loop of aces and fhw, 6-8 m after 250 m.")
+    loop_window_theta_growth: float = Field(
+        0.004, ge=0,
+        description="... and by this many radians in theta per metre, rad/m.")
+    loop_max_window_xy: float = Field(
+        8.0, gt=0, description="Widest loop search window in x and y (half-width), m.")
+    loop_max_window_theta: float = Field(
+        0.6, gt=0, description="Widest loop search window in theta (half-width), rad.")
+    loop_matcher: ScanMatchConfig = Field(
+        default_factory=_loop_matcher,
+        description="Second stage: the fine match (with ICP) round the first stage's pose.")
+    loop_min_score: float = Field(
+        0.5, ge=0, le=1,
+        description="A loop match is accepted only if its fine score is at least this.")
+    loop_border: float = Field(
+        0.9, gt=0, le=1,
+        description="... and the first stage's pose lies within this fraction of its window in "
+        "x, y and theta (a best match on the window's edge is the edge of a wider basin).")
+    loop_max_ambiguity: float = Field(
+        0.3, gt=0,
+        description="A loop is refused if, over its whole search window, the score leaves its "
+        "position this uncertain (largest standard deviation in x-y of the window-wide "
+        "covariance, matching.GraphMatcher.wide_covariance), m: along a featureless corridor "
+        "a wide search cannot tell where it is. The covariance is added to the loop's.")
+    loop_verify: bool = Field(
+        True,
+        description="Check a loop by the reverse match: the old key scan against the new "
+        "node's submap, from the inverted loop pose, must land within loop_verify_xy / "
+        "loop_verify_theta of it and score at least loop_min_score.")
+    loop_verify_xy: float = Field(0.1, gt=0, description="Reverse-match tolerance, m.")
+    loop_verify_theta: float = Field(0.03, gt=0, description="Reverse-match tolerance, rad.")
+    loop_free_space_xy: float = Field(
+        0.25, ge=0,
+        description="A loop that moves the new node farther than this from the current "
+        "estimate must also pass the free-space check (matching.free_space_violation), m.")
+    loop_free_space_theta: float = Field(
+        0.05, ge=0, description="... or turns it more than this, rad.")
+    loop_max_violation: float = Field(
+        0.1, ge=0, le=1,
+        description="Most query hits (fraction) allowed where the old submap's beams saw free "
+        "space. True loops on the shared logs: 99th percentile 0.11-0.17 (aces has the most, "
+        "glass and people); the false ones on the simulated office loop: 0.11-0.18.")
+    robust: Literal["none", "huber", "cauchy"] = Field(
+        "cauchy",
+        description="M-estimator on the loop edges, so that a false loop does not wreck the "
+        "graph (Agarwal et al., 'Robust map optimization using dynamic covariance scaling', "
+        "ICRA 2013; Sunderhauf & Protzel, IROS 2012, for the problem).")
+    robust_k: float | None = Field(
+        None, gt=0,
+        description="Its threshold in sigma; None: gtsam's 95 %-efficiency value (Huber "
+        "1.345, Cauchy 2.3849).")
+    # Optimisation.
+    optimizer: Literal["lm", "isam2"] = Field(
+        "lm",
+        description="'lm': batch Levenberg-Marquardt at the end (and every optimize_every "
+        "accepted loops); 'isam2': gtsam's iSAM2 updated at every key node (Kaess et al., "
+        "IJRR 2012). Equal on five shared logs within a few cm; iSAM2 is about 10 % faster "
+        "but feeds the wheel-fused estimate back into the submaps, which cost it edmonton "
+        "(no loops: 0.48 against LM's 0.15 m).")
+    optimize_every: int = Field(
+        1, ge=0,
+        description="LM only: re-optimise the graph after this many accepted loops, so that "
+        "the loop search runs on a corrected estimate (0: only at the end).")
+    isam2_extra_updates: int = Field(
+        1, ge=0,
+        description="iSAM2 only: extra relinearisation steps after a node that closed a loop.")
+    relinearize_threshold: float = Field(
+        0.01, gt=0, description="iSAM2 only: relinearise variables that moved this much, m/rad.")

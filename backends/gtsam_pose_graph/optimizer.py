@@ -1,0 +1,446 @@
+"""2D pose-graph optimisation with gtsam: graph building, Levenberg–Marquardt and iSAM2.
+
+A :class:`GraphProblem` is plain numpy (no gtsam objects), so it can be built, checked and
+pickled without gtsam. :func:`build_factor_graph` turns it into gtsam's
+``NonlinearFactorGraph`` and ``Values`` in the order of gtsam's examples
+(``python/gtsam/examples/PlanarSLAMExample.py``): prior → between factors → loop closures →
+initial values. :func:`optimize` then runs Levenberg–Marquardt or a batch iSAM2, and
+:class:`IncrementalGraph` wraps iSAM2 for a backend that adds nodes online.
+
+Each edge ``(i, j)`` with measurement ``z`` and information ``Ω`` is a ``BetweenFactor``
+with error ``½‖Log(z⁻¹ ⊖ x_i⁻¹ x_j)‖²_Ω`` (Dellaert & Kaess, "Factor graphs for robot
+perception", Found. Trends Robotics 6(1-2), 2017, eq. 1.9 and ch. 7). gtsam's ``Pose2``
+tangent is ordered ``(x, y, theta)``, as :attr:`toolkit.types.PoseGraph.information` is,
+so information matrices pass through unpermuted. iSAM2 is Kaess et al., "iSAM2: Incremental
+smoothing and mapping using the Bayes tree", IJRR 31(2), 2012.
+
+gtsam is imported only inside the functions that use it, through
+:func:`toolkit.optional.require`.
+"""
+
+from __future__ import annotations
+
+import time
+from dataclasses import dataclass, field
+from typing import Any, Literal
+
+import numpy as np
+
+from toolkit import se2
+from toolkit.optional import require
+from toolkit.types import PoseGraph
+
+Robust = Literal["none", "huber", "cauchy"]
+RobustOn = Literal["loops", "all"]
+KINDS = ("odometry", "loop")
+
+PRIOR_INFORMATION = np.diag([1e6, 1e6, 1e8])
+"""Information of the prior on the first node: σ = 1 mm, 1 mm, 0.1 mrad (x, y, theta)."""
+EQUIVALENCE_INFORMATION = np.diag([1e6, 1e6, 1e8])
+"""Information of the identity between-factor that ties an ``EQUIV`` pair (``"tie"``)."""
+ROBUST_K = {"huber": 1.345, "cauchy": 2.3849}
+"""Default M-estimator thresholds (95 % asymptotic efficiency on Gaussian noise), in σ."""
+
+
+@dataclass(eq=False)
+class GraphProblem:
+    """A 2D pose graph as arrays, ready for :func:`build_factor_graph`.
+
+    Attributes
+    ----------
+    ids : ndarray of int, shape (V,)
+        Node ids, non-negative and unique; node ``i`` gets gtsam key ``X(ids[i])``.
+    poses : ndarray, shape (V, 3)
+        Initial poses ``(x, y, theta)``, metres and radians.
+    edges : ndarray of int, shape (E, 2)
+        ``(i, j)`` *indices* into ``ids`` of each relative-pose factor.
+    measurements : ndarray, shape (E, 3)
+        Measured pose of ``j`` in the frame of ``i``.
+    information : ndarray, shape (E, 3, 3)
+        Information matrices, ordered ``(x, y, theta)``.
+    kinds : ndarray of str, shape (E,)
+        ``"odometry"`` or ``"loop"``; robust kernels apply to loops only by default.
+    prior_index : int
+        Index of the node held by the prior (at its initial pose).
+    prior_information : ndarray, shape (3, 3), or None
+        Information of that prior; ``None`` for no prior (the gauge is then left to LM's
+        damping, as in a graph from ``gtsam.load2D``).
+    """
+
+    ids: np.ndarray
+    poses: np.ndarray
+    edges: np.ndarray
+    measurements: np.ndarray
+    information: np.ndarray
+    kinds: np.ndarray
+    prior_index: int = 0
+    prior_information: np.ndarray | None = field(
+        default_factory=lambda: PRIOR_INFORMATION.copy())
+
+    def __post_init__(self) -> None:
+        self.ids = np.asarray(self.ids, dtype=np.int64).reshape(-1)
+        self.poses = np.asarray(self.poses, dtype=float).reshape(-1, 3)
+        self.edges = np.asarray(self.edges, dtype=np.int64).reshape(-1, 2)
+        self.measurements = np.asarray(self.measurements, dtype=float).reshape(-1, 3)
+        self.information = np.asarray(self.information, dtype=float).reshape(-1, 3, 3)
+        self.kinds = np.asarray(self.kinds, dtype=str).reshape(-1)
+        if self.prior_information is not None:
+            self.prior_information = np.asarray(self.prior_information, float).reshape(3, 3)
+        n, e = len(self.ids), len(self.edges)
+        if len(self.poses) != n or n == 0:
+            raise ValueError(f"{len(self.poses)} poses for {n} ids (need one each, at least one)")
+        if not (len(self.measurements) == len(self.information) == len(self.kinds) == e):
+            raise ValueError("edges, measurements, information and kinds differ in length")
+        if len(np.unique(self.ids)) != n or (n and self.ids.min() < 0):
+            raise ValueError("node ids must be unique and non-negative")
+        if e and (self.edges.min() < 0 or self.edges.max() >= n):
+            raise ValueError("edge indices must lie in [0, V)")
+        if not np.isin(self.kinds, KINDS).all():
+            raise ValueError(f"edge kinds must be among {KINDS}")
+        if not 0 <= self.prior_index < n:
+            raise ValueError(f"prior_index {self.prior_index} outside [0, {n})")
+
+
+def from_pose_graph(
+    graph: PoseGraph, equivalences: Literal["ignore", "tie"] = "ignore", prior: bool = True
+) -> GraphProblem:
+    """The :class:`GraphProblem` of a pose graph read by :func:`toolkit.io.read_pose_graph`.
+
+    An edge between nodes adjacent in file order is ``"odometry"``, any other a ``"loop"``.
+    The prior, if any, holds the first node at its initial pose.
+
+    Parameters
+    ----------
+    graph : PoseGraph
+    equivalences : {"ignore", "tie"}
+        What to do with TORO ``EQUIV`` pairs. ``"ignore"`` (default) matches
+        ``gtsam.load2D``, which skips ``EQUIV`` lines (checked: w100.graph and w10000.graph
+        load as exactly their ``EDGE2`` factors and ``VERTEX2`` values). ``"tie"`` adds an
+        identity between-factor of :data:`EQUIVALENCE_INFORMATION` per pair, as a loop.
+    prior : bool
+        Add the :data:`PRIOR_INFORMATION` prior on the first node (default). ``False`` gives
+        exactly the factors of ``gtsam.load2D``; on w10000 the prior costs LM one iteration
+        more (8 instead of 7) for the same final error to 1e-9 relative.
+
+    Returns
+    -------
+    GraphProblem
+    """
+    order = np.argsort(graph.ids)
+    edges = order[np.searchsorted(graph.ids, graph.edges, sorter=order)]
+    measurements, information = graph.measurements, graph.information
+    if equivalences == "tie" and len(graph.equivalences):
+        tied = order[np.searchsorted(graph.ids, graph.equivalences, sorter=order)]
+        edges = np.concatenate([edges, tied])
+        measurements = np.concatenate([measurements, np.zeros((len(tied), 3))])
+        information = np.concatenate(
+            [information, np.broadcast_to(EQUIVALENCE_INFORMATION, (len(tied), 3, 3))])
+    elif equivalences not in ("ignore", "tie"):
+        raise ValueError(f"equivalences must be 'ignore' or 'tie', got {equivalences!r}")
+    kinds = np.where(np.abs(edges[:, 0] - edges[:, 1]) == 1, "odometry", "loop")
+    return GraphProblem(graph.ids, graph.poses, edges, measurements, information, kinds,
+                        prior_information=PRIOR_INFORMATION.copy() if prior else None)
+
+
+class _NoiseModels:
+    """gtsam noise models, one per distinct information matrix (many edges share one).
+
+    ``Gaussian.Information(Ω, smart=True)`` reduces to a ``Unit``, ``Isotropic`` or
+    ``Diagonal`` model where it can, as ``gtsam.load2D`` does; a robust model wraps it as
+    ``Robust.Create(mEstimator.Huber.Create(k), base)``.
+    """
+
+    def __init__(self, gtsam: Any, robust: Robust, robust_k: float | None) -> None:
+        if robust not in ("none", *ROBUST_K):
+            raise ValueError(f"robust must be 'none', 'huber' or 'cauchy', got {robust!r}")
+        self._gtsam, self._cache = gtsam, {}
+        self._estimator = None
+        if robust != "none":
+            k = ROBUST_K[robust] if robust_k is None else float(robust_k)
+            family = {"huber": gtsam.noiseModel.mEstimator.Huber,
+                      "cauchy": gtsam.noiseModel.mEstimator.Cauchy}[robust]
+            self._estimator = family.Create(k)
+
+    def get(self, information: np.ndarray, robustify: bool) -> Any:
+        robustify = robustify and self._estimator is not None
+        key = (information.tobytes(), robustify)
+        if key not in self._cache:
+            model = self._gtsam.noiseModel.Gaussian.Information(information)
+            if robustify:
+                model = self._gtsam.noiseModel.Robust.Create(self._estimator, model)
+            self._cache[key] = model
+        return self._cache[key]
+
+
+def _keys(gtsam: Any, ids: np.ndarray) -> list[int]:
+    return [gtsam.symbol_shorthand.X(int(i)) for i in ids]
+
+
+def build_factor_graph(
+    problem: GraphProblem, robust: Robust = "none", robust_k: float | None = None,
+    robust_on: RobustOn = "loops",
+) -> tuple[Any, Any]:
+    """gtsam's factor graph and initial values of ``problem``.
+
+    Parameters
+    ----------
+    problem : GraphProblem
+    robust : {"none", "huber", "cauchy"}
+        M-estimator wrapped around the Gaussian noise of the robustified edges.
+    robust_k : float, optional
+        Its threshold in whitened units (σ); default :data:`ROBUST_K`.
+    robust_on : {"loops", "all"}
+        Robustify loop edges only, or every between-factor (never the prior).
+
+    Returns
+    -------
+    graph : gtsam.NonlinearFactorGraph
+        Prior (if any), then the odometry between-factors, then the loop closures, each group in
+        ``problem`` order.
+    values : gtsam.Values
+        The initial poses, keyed ``X(id)``.
+    """
+    gtsam = require("gtsam")
+    keys = _keys(gtsam, problem.ids)
+    models = _NoiseModels(gtsam, robust, robust_k)
+    graph = gtsam.NonlinearFactorGraph()
+    p = problem.prior_index
+    if problem.prior_information is not None:
+        graph.add(gtsam.PriorFactorPose2(keys[p], gtsam.Pose2(*problem.poses[p].tolist()),
+                                         models.get(problem.prior_information, False)))
+    for kind in KINDS:
+        robustify = robust_on == "all" or kind == "loop"
+        for e in np.flatnonzero(problem.kinds == kind):
+            i, j = problem.edges[e]
+            graph.add(gtsam.BetweenFactorPose2(
+                keys[i], keys[j], gtsam.Pose2(*problem.measurements[e].tolist()),
+                models.get(problem.information[e], robustify)))
+    values = gtsam.Values()
+    for key, pose in zip(keys, problem.poses.tolist()):
+        values.insert(key, gtsam.Pose2(*pose))
+    return graph, values
+
+
+def lm_params(max_iterations: int = 100, relative_error_tol: float = 1e-5,
+              absolute_error_tol: float = 1e-5) -> Any:
+    """``gtsam.LevenbergMarquardtParams``: gtsam's defaults unless overridden.
+
+    The defaults are gtsam 4.3's (100 iterations, both tolerances 1e-5, λ₀ = 1e-5, factor
+    10, multifrontal Cholesky, COLAMD); with them ``load2D`` + LM gives w100 38.54 → 0.5689
+    and w10000 2.76e7 → 144.867.
+    """
+    params = require("gtsam").LevenbergMarquardtParams()
+    params.setMaxIterations(int(max_iterations))
+    params.setRelativeErrorTol(float(relative_error_tol))
+    params.setAbsoluteErrorTol(float(absolute_error_tol))
+    return params
+
+
+@dataclass
+class OptimizeResult:
+    """What :func:`optimize` returns.
+
+    Attributes
+    ----------
+    poses : ndarray, shape (V, 3)
+        Optimised poses in ``problem`` order, theta wrapped to ``[-pi, pi)``.
+    initial_error, final_error : float
+        gtsam's graph error ``Σ ½‖r‖²_Ω`` (robust loss where robust) at start and end.
+    iterations : int
+        LM iterations, or iSAM2 ``update`` calls.
+    seconds : float
+        Wall time of the optimisation only: not building, not the initial and final error.
+        For iSAM2 it includes the error evaluation of the convergence test after each update.
+    method : str
+    """
+
+    poses: np.ndarray
+    initial_error: float
+    final_error: float
+    iterations: int
+    seconds: float
+    method: str
+
+
+def poses_from_values(values: Any, keys: list[int]) -> np.ndarray:
+    """Poses (V, 3) of ``keys`` from gtsam ``Values`` holding exactly those Pose2 keys."""
+    gtsam = require("gtsam")
+    sorted_poses = np.asarray(gtsam.utilities.extractPose2(values), dtype=float).reshape(-1, 3)
+    if len(sorted_poses) != len(keys):
+        raise ValueError(f"values hold {len(sorted_poses)} poses for {len(keys)} keys")
+    poses = np.empty_like(sorted_poses)
+    poses[np.argsort(np.asarray(keys, dtype=np.uint64), kind="stable")] = sorted_poses
+    poses[:, 2] = se2.wrap_angle(poses[:, 2])
+    return poses
+
+
+def optimize(
+    problem: GraphProblem, method: Literal["lm", "isam2"] = "lm", robust: Robust = "none",
+    robust_k: float | None = None, robust_on: RobustOn = "loops", max_iterations: int = 100,
+    relative_error_tol: float = 1e-5, absolute_error_tol: float = 1e-5,
+    relinearize_threshold: float = 0.0,
+) -> OptimizeResult:
+    """Optimise a pose graph with Levenberg–Marquardt or (batch) iSAM2.
+
+    ``"lm"`` is ``gtsam.LevenbergMarquardtOptimizer`` with :func:`lm_params`. ``"isam2"``
+    inserts the whole graph in one ``ISAM2.update`` and then calls ``update()`` again
+    (each a relinearisation of the variables whose step exceeds ``relinearize_threshold``,
+    and a re-solve; Kaess et al. 2012, Alg. 1) until the error decrease falls below a
+    tolerance, as LM's test does, or ``max_iterations`` calls.
+
+    Parameters
+    ----------
+    problem : GraphProblem
+    method : {"lm", "isam2"}
+    robust, robust_k, robust_on
+        See :func:`build_factor_graph`.
+    max_iterations : int
+    relative_error_tol, absolute_error_tol : float
+        Stop when the error decreases by less than this (relative, absolute).
+    relinearize_threshold : float
+        iSAM2 only: relinearise a variable whose tangent step exceeds this (m, rad); 0
+        relinearises all, which makes the repeated updates Gauss–Newton iterations.
+
+    Returns
+    -------
+    OptimizeResult
+    """
+    if method not in ("lm", "isam2"):
+        raise ValueError(f"method must be 'lm' or 'isam2', got {method!r}")
+    gtsam = require("gtsam")
+    graph, values = build_factor_graph(problem, robust, robust_k, robust_on)
+    initial_error = graph.error(values)
+    if method == "lm":
+        params = lm_params(max_iterations, relative_error_tol, absolute_error_tol)
+        start = time.perf_counter()
+        optimizer = gtsam.LevenbergMarquardtOptimizer(graph, values, params)
+        result = optimizer.optimize()
+        seconds, iterations = time.perf_counter() - start, optimizer.iterations()
+    else:
+        start = time.perf_counter()
+        result, iterations = _batch_isam2(gtsam, graph, values, max_iterations,
+                                          relative_error_tol, absolute_error_tol,
+                                          relinearize_threshold)
+        seconds = time.perf_counter() - start
+    return OptimizeResult(poses_from_values(result, _keys(gtsam, problem.ids)), initial_error,
+                          graph.error(result), int(iterations), seconds, method)
+
+
+def _isam2(gtsam: Any, relinearize_threshold: float, relinearize_skip: int) -> Any:
+    params = gtsam.ISAM2Params()
+    params.setRelinearizeThreshold(float(relinearize_threshold))
+    params.relinearizeSkip = int(relinearize_skip)
+    return gtsam.ISAM2(params)
+
+
+def _batch_isam2(gtsam, graph, values, max_iterations, rel_tol, abs_tol, threshold):
+    """iSAM2 with everything inserted at once, then ``update()`` until converged."""
+    isam = _isam2(gtsam, threshold, 1)
+    isam.update(graph, values)
+    estimate = isam.calculateEstimate()
+    error, iterations = graph.error(estimate), 1
+    while iterations < max_iterations:
+        isam.update()
+        iterations += 1
+        estimate = isam.calculateEstimate()
+        new_error = graph.error(estimate)
+        decrease, error = error - new_error, new_error
+        if abs(decrease) < abs_tol or abs(decrease) < rel_tol * max(error, 1e-300):
+            break
+    return estimate, iterations
+
+
+class IncrementalGraph:
+    """An online pose graph on gtsam's iSAM2 (Kaess et al. 2012): add, update, read.
+
+    Node ``i`` (from 0, in :meth:`add_node` order) has key ``X(i)``; the first node gets a
+    prior of ``prior_information`` at its guess. Between :meth:`update` calls, factors and
+    nodes are queued; every queued node must be touched by a queued factor (iSAM2's rule).
+
+    Parameters
+    ----------
+    prior_information : ndarray, shape (3, 3)
+    robust, robust_k, robust_on
+        See :func:`build_factor_graph`.
+    relinearize_threshold : float
+        Relinearise a variable whose step exceeds this (m, rad); gtsam's default is 0.1.
+    relinearize_skip : int
+        Check for relinearisation every this many updates.
+    """
+
+    def __init__(self, prior_information: np.ndarray = PRIOR_INFORMATION, robust: Robust = "none",
+                 robust_k: float | None = None, robust_on: RobustOn = "loops",
+                 relinearize_threshold: float = 0.01, relinearize_skip: int = 1) -> None:
+        self._gtsam = require("gtsam")
+        self._models = _NoiseModels(self._gtsam, robust, robust_k)
+        self._robust_on = robust_on
+        self._prior_information = np.asarray(prior_information, dtype=float).reshape(3, 3)
+        self._isam = _isam2(self._gtsam, relinearize_threshold, relinearize_skip)
+        self._factors, self._values = self._gtsam.NonlinearFactorGraph(), self._gtsam.Values()
+        self._pending: set[int] = set()
+        self._n_nodes = 0
+        self.estimate = np.zeros((0, 3))
+        """Poses (V, 3) after the last :meth:`update` (V: nodes inserted by then)."""
+
+    @property
+    def n_nodes(self) -> int:
+        """Nodes added so far, queued ones included."""
+        return self._n_nodes
+
+    def add_node(self, pose_guess: np.ndarray) -> int:
+        """Queue a node at ``pose_guess`` (3,) ``(x, y, theta)``; returns its index."""
+        gtsam, index = self._gtsam, self._n_nodes
+        pose = gtsam.Pose2(*np.asarray(pose_guess, dtype=float).reshape(3).tolist())
+        key = gtsam.symbol_shorthand.X(index)
+        self._values.insert(key, pose)
+        if index == 0:
+            self._factors.add(gtsam.PriorFactorPose2(
+                key, pose, self._models.get(self._prior_information, False)))
+        else:
+            self._pending.add(index)
+        self._n_nodes += 1
+        return index
+
+    def add_between(self, i: int, j: int, measurement: np.ndarray, information: np.ndarray,
+                    kind: Literal["odometry", "loop"] = "odometry") -> None:
+        """Queue a between-factor: pose of node ``j`` measured in the frame of node ``i``.
+
+        Parameters
+        ----------
+        i, j : int
+            Node indices from :meth:`add_node`.
+        measurement : ndarray, shape (3,)
+            ``(dx, dy, dtheta)``, metres and radians.
+        information : ndarray, shape (3, 3)
+            Ordered ``(x, y, theta)``.
+        kind : {"odometry", "loop"}
+        """
+        if kind not in KINDS:
+            raise ValueError(f"kind must be among {KINDS}, got {kind!r}")
+        if not (0 <= i < self._n_nodes and 0 <= j < self._n_nodes):
+            raise ValueError(f"edge ({i}, {j}) names a node not added yet")
+        gtsam = self._gtsam
+        model = self._models.get(np.asarray(information, dtype=float).reshape(3, 3),
+                                 self._robust_on == "all" or kind == "loop")
+        self._factors.add(gtsam.BetweenFactorPose2(
+            gtsam.symbol_shorthand.X(i), gtsam.symbol_shorthand.X(j),
+            gtsam.Pose2(*np.asarray(measurement, dtype=float).reshape(3).tolist()), model))
+        self._pending.difference_update((i, j))
+
+    def update(self, extra_updates: int = 0) -> np.ndarray:
+        """Hand the queued nodes and factors to iSAM2; returns the estimate (V, 3).
+
+        Parameters
+        ----------
+        extra_updates : int
+            Further ``ISAM2.update()`` calls (relinearisation steps) after the first.
+        """
+        if self._pending:
+            raise ValueError(f"nodes {sorted(self._pending)} have no factor yet")
+        self._isam.update(self._factors, self._values)
+        for _ in range(extra_updates):
+            self._isam.update()
+        self._factors, self._values = self._gtsam.NonlinearFactorGraph(), self._gtsam.Values()
+        keys = [self._gtsam.symbol_shorthand.X(i) for i in range(self._n_nodes)]
+        self.estimate = poses_from_values(self._isam.calculateEstimate(), keys)
+        return self.estimate

@@ -1,0 +1,200 @@
+"""The gtsam-pose-graph backend: loop closing on a simulated loop with drift, a false loop
+under the robust kernel and without, LM vs iSAM2, the output frame, repeatability, config
+rules, the missing-gtsam error, and the front end's building blocks."""
+
+from __future__ import annotations
+
+import json
+import sys
+
+import numpy as np
+import pytest
+from pydantic import ValidationError
+
+import backends.gtsam_pose_graph  # noqa: F401  (registers "gtsam-pose-graph")
+from backends.gtsam_pose_graph import (
+    GtsamPoseGraphBackend, GtsamPoseGraphConfig, frontend, matching)
+from evaluation.ate import ate
+from toolkit import se2
+from toolkit.errors import MissingDependencyError, NotApplicableError
+from toolkit.registry import get_backend, make_backend
+from toolkit.sim import SimulationConfig, simulate
+from toolkit.types import Log, Scans, Trajectory
+
+pytest.importorskip("gtsam")
+
+#: A false loop: key node 20 (x 7.4, y -3.0) "is" key node 200 (x 8.2, y 12.0), 15 m away.
+FALSE_LOOP = (20, 200, np.zeros(3), None)
+
+
+@pytest.fixture(scope="module")
+def loop() -> Log:
+    """The office loop with strong wheel drift (dead reckoning ATE about 3.9 m)."""
+    return simulate("office-loop", seed=0,
+                    config=SimulationConfig(wheel_noise=0.01, heading_bias=-0.005))
+
+
+def _run(log: Log, injected=(), **params):
+    backend = GtsamPoseGraphBackend(GtsamPoseGraphConfig(**params), injected_loops=injected)
+    return backend.run(log, np.random.default_rng(0))
+
+
+@pytest.fixture(scope="module")
+def lm(loop):
+    return _run(loop)
+
+
+@pytest.fixture(scope="module")
+def isam2(loop):
+    return _run(loop, optimizer="isam2")
+
+
+def _ate(log: Log, estimate) -> float:
+    trajectory = estimate if isinstance(estimate, Trajectory) else estimate.trajectory
+    return ate(log.reference, trajectory).rmse
+
+
+def test_registered_with_its_needs():
+    cls = get_backend("gtsam-pose-graph")
+    assert cls is GtsamPoseGraphBackend and cls.Config is GtsamPoseGraphConfig
+    assert cls.needs == {"odometry", "scans"}
+    backend = make_backend("gtsam-pose-graph", {"optimizer": "isam2",
+                                                "loop_matcher": {"window_xy": 0.3}})
+    assert backend.config.optimizer == "isam2" and backend.config.loop_matcher.window_xy == 0.3
+
+
+def test_closes_the_loop_and_beats_dead_reckoning(loop, lm):
+    dead_reckoning = _ate(loop, loop.dead_reckoning())
+    without_loops = _ate(loop, _run(loop, loop_candidates=0))
+    d = lm.diagnostics
+    assert dead_reckoning > 3.0
+    assert d["loops_accepted"] >= 10 and d["loops_proposed"] >= d["loops_accepted"]
+    # Measured: dead reckoning 3.9 m; 0.013 m with loops, 0.023 m from the scan-matched
+    # odometry edges alone (loop_candidates=0).
+    assert _ate(loop, lm) < 0.025 < 0.01 * dead_reckoning
+    assert without_loops > 1.4 * _ate(loop, lm)
+
+
+def test_a_false_loop_is_shrugged_off_by_the_kernel_only(loop, lm):
+    clean = _ate(loop, lm)
+    robust = _run(loop, injected=[FALSE_LOOP])
+    plain = _run(loop, injected=[FALSE_LOOP], robust="none")
+    assert robust.diagnostics["loops_injected"] == plain.diagnostics["loops_injected"] == 1
+    # Measured: Cauchy 0.013 m (clean: 0.013 m); no kernel 8.6 m (Huber: 7.7 m, its linear
+    # pull on a 750-sigma outlier still bends the soft corridor chain).
+    assert _ate(loop, robust) < clean + 0.01
+    assert _ate(loop, plain) > 1.0
+
+
+def test_isam2_and_lm_agree(loop, lm, isam2):
+    assert isam2.diagnostics["optimizations"] == isam2.diagnostics["key_nodes"] - 1
+    assert _ate(loop, isam2) < 0.025  # measured 0.006 m
+    gap = np.hypot(*(lm.trajectory.xy - isam2.trajectory.xy).T)
+    assert np.median(gap) < 0.03 and gap.max() < 0.06  # measured 0.015 and 0.027 m
+
+
+def test_output_frame_stamps_and_repeatability(loop, lm):
+    np.testing.assert_array_equal(lm.trajectory.stamps, loop.stamps)
+    np.testing.assert_allclose(lm.trajectory.poses[0], loop.initial_pose, atol=1e-9)
+    again = _run(loop)
+    np.testing.assert_array_equal(again.trajectory.poses, lm.trajectory.poses)
+    assert again.diagnostics["loops"] == lm.diagnostics["loops"]
+
+
+def test_diagnostics_are_serialisable(lm):
+    d = json.loads(json.dumps(lm.diagnostics))
+    for key in ("loops_proposed", "loops_accepted", "iterations", "final_error", "key_nodes",
+                "seconds", "loops"):
+        assert key in d, key
+    assert len(d["loops"]) == d["loops_accepted"]
+    assert all(i < j and 0 < score <= 1 for i, j, score in d["loops"])
+    assert d["key_nodes"] == len(d["key_steps"]) and d["key_steps"][0] == 0
+    assert d["final_error"] < d["initial_error"]
+
+
+def test_config_rejects_unknown_fields():
+    with pytest.raises(ValidationError):
+        GtsamPoseGraphConfig(loop_raduis=3.0)
+    with pytest.raises(ValidationError):
+        GtsamPoseGraphConfig(odometry_matcher={"window": 0.5})
+    with pytest.raises(ValidationError):
+        GtsamPoseGraphConfig(optimizer="gauss-newton")
+
+
+def test_missing_gtsam_names_what_to_install(loop, monkeypatch):
+    monkeypatch.setitem(sys.modules, "gtsam", None)  # makes `import gtsam` fail
+    with pytest.raises(MissingDependencyError, match="pip install gtsam"):
+        GtsamPoseGraphBackend().run(loop.head(20), np.random.default_rng(0))
+
+
+def test_needs_scans(loop):
+    log = Log(loop.stamps, loop.odometry, loop.metadata)
+    with pytest.raises(NotApplicableError):
+        GtsamPoseGraphBackend().run(log, np.random.default_rng(0))
+
+
+# --- front end ---------------------------------------------------------------------------
+
+
+def test_key_scans_every_distance_or_turn():
+    odometry = np.array([[0.25, 0, 0]] * 8 + [[0.0, 0, 0.125]] * 4 + [[0.1, 0, -0.1]])
+    keys = frontend.select_key_scans(odometry, distance=0.5, rotation=0.25)
+    assert keys.tolist() == [0, 2, 4, 6, 8, 10, 12]
+
+
+def test_interpolation_keeps_key_poses_and_adds_odometry():
+    odometry = np.array([[1.0, 0.0, 0.1]] * 6)
+    keys = np.array([0, 3])
+    key_poses = np.array([[5.0, 5.0, 0.0], [0.0, 0.0, 1.0]])
+    poses = frontend.interpolate_trajectory(odometry, keys, key_poses)
+    np.testing.assert_allclose(poses[keys], key_poses, atol=1e-12)
+    np.testing.assert_allclose(poses[:3], se2.chain(key_poses[0], odometry[:2]), atol=1e-12)
+    np.testing.assert_allclose(poses[3:], se2.chain(key_poses[1], odometry[3:]), atol=1e-12)
+    blended = frontend.interpolate_trajectory(odometry, keys, key_poses, blend=True)
+    np.testing.assert_allclose(blended[keys], key_poses, atol=1e-12)
+    np.testing.assert_allclose(blended[3:], poses[3:], atol=1e-12)  # after the last key
+    # Between the keys the mismatch at key 3 is spread: step 2 lies 2/3 of the way to it.
+    gap = np.hypot(*(poses[:3, :2] - se2.chain(key_poses[0], odometry[:2])[:, :2]).T)
+    assert gap.max() < 1e-12
+    assert np.hypot(*(blended[2, :2] - key_poses[1, :2])) < np.hypot(*(poses[2, :2]
+                                                                         - key_poses[1, :2]))
+
+
+def test_loop_candidates_respect_gap_radius_and_spacing():
+    poses = np.zeros((40, 3))
+    poses[:, 0] = np.r_[np.arange(20) * 0.5, 9.5 - np.arange(20) * 0.5]  # there and back
+    picked = frontend.loop_candidates(poses, 39, radius=1.6, min_gap=10, count=2, spacing=2)
+    assert picked.tolist() == [0, 3]  # nearest first, then one more than 2 nodes away
+    assert frontend.loop_candidates(poses, 39, 1.2, 10, 2, 2).tolist() == [0]
+    assert frontend.loop_candidates(poses, 39, 1.6, 10, 0, 2).size == 0
+    assert frontend.loop_candidates(poses, 12, 10.0, 20, 2, 2).size == 0
+
+
+def test_voxel_downsample_and_submap():
+    pts = np.array([[0.01, 0.01], [0.03, 0.02], [1.0, 1.0]])
+    np.testing.assert_allclose(frontend.voxel_downsample(pts, 0.05), [[0.02, 0.015], [1.0, 1.0]])
+    points = [np.array([[1.0, 0.0]]), np.array([[1.0, 0.0]])]
+    poses = np.array([[0.0, 0.0, 0.0], [1.0, 0.0, np.pi / 2]])
+    sub = frontend.submap(points, poses, np.array([0, 1]), poses[0], 0.05)
+    np.testing.assert_allclose(sub, [[1.0, 0.0], [1.0, 1.0]], atol=1e-12)
+
+
+def test_score_covariance_is_wide_along_a_flat_direction():
+    offsets = matching.covariance_lattice(0.4, 0.05, 0.06, 13)
+    # A "corridor" along x: the score falls off across it (y) and in theta, not along it.
+    scores = np.exp(-(offsets[:, 1] / 0.05) ** 2 - (offsets[:, 2] / 0.01) ** 2)
+    cov = matching.score_covariance(scores, offsets, points=30.0)
+    assert np.sqrt(cov[0, 0]) > 0.2 and np.sqrt(cov[1, 1]) < 0.02
+    info = matching.match_information(cov, 0.02, 0.005)
+    assert np.all(np.linalg.eigvalsh(info) > 0)
+
+
+def test_free_space_violation_flags_a_shifted_wall():
+    angles = np.linspace(-np.pi / 2, np.pi / 2, 181)
+    ranges = np.minimum(2.0 / np.maximum(np.cos(angles), 1e-9), 20.0)  # a wall at x = 2 m
+    scans = Scans(ranges[None], angles, 20.0)
+    hits = scans.points(0)
+    poses = np.zeros((1, 3))
+    assert matching.free_space_violation(scans, poses, hits, np.zeros(3), 0.1, 10.0) < 0.05
+    shifted = np.array([-1.0, 0.0, 0.0])  # puts the query's wall at x = 1 m, in free space
+    assert matching.free_space_violation(scans, poses, hits, shifted, 0.1, 10.0) > 0.5
