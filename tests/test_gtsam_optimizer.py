@@ -8,8 +8,9 @@ import sys
 import numpy as np
 import pytest
 
+from backends.gtsam_pose_graph.incremental import IncrementalGraph
 from backends.gtsam_pose_graph.optimizer import (
-    GraphProblem, IncrementalGraph, build_factor_graph, from_pose_graph, optimize,
+    GraphProblem, build_factor_graph, from_pose_graph, optimize,
 )
 from toolkit import se2
 from toolkit.errors import MissingDependencyError

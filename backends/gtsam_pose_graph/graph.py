@@ -14,8 +14,9 @@ from typing import Any
 import numpy as np
 
 from backends.gtsam_pose_graph.config import GtsamPoseGraphConfig
+from backends.gtsam_pose_graph.incremental import IncrementalGraph
 from backends.gtsam_pose_graph.optimizer import (
-    GraphProblem, IncrementalGraph, build_factor_graph, optimize)
+    GraphProblem, build_factor_graph, optimize)
 
 
 class GrowingGraph:
