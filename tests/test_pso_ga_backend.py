@@ -154,6 +154,9 @@ def test_window_objectives_equal_the_definition(loop, local_run, monkeypatch, ma
     s, k, old = 150, 230, 5
     rng = np.random.default_rng(4)
     cands = poses[None, s:k + 1] + rng.normal(0, [0.05, 0.05, 0.01], (6, k - s + 1, 3))
+    old_walls = np.concatenate(gmap.world[:s])
+    cands[0, :, :2] = old_walls[rng.choice(len(old_walls), k - s + 1)]  # path on old obstacles
+    cands[1, :, :2] = se2.transform_points(cands[1, 0], gmap.hits_local[s])[:k - s + 1]  # own
     got = WindowObjectives(gmap, s, k, 0.5, 0.5, old)(cands)
     fixed, counts = gmap.unique(0, s)
     ref = np.concatenate(gmap.world[old - 2:old + 3])
@@ -161,3 +164,4 @@ def test_window_objectives_equal_the_definition(loop, local_run, monkeypatch, ma
                                         (cKDTree(ref), k)) for c in cands]
     np.testing.assert_allclose(got, want, rtol=1e-12)
     assert len(np.unique(got[:, 0])) > 1 and np.all(got[:, 1] < 0)
+    assert got[0, 1] < -0.5 * 10 and got[1, 1] < -0.5 * 10  # many path conflicts
