@@ -5,6 +5,8 @@ import numpy as np
 import pytest
 
 from backends.rbpf import motion, optimisers, resampling
+from backends.rbpf.config import RbpfConfig
+from backends.rbpf.filter import weight_gain
 from backends.rbpf.likelihood import ScanModel
 from backends.rbpf.maps import TileMaps
 from toolkit import se2
@@ -208,6 +210,20 @@ def test_tile_maps_match_the_toolkit_log_odds_grid():
     assert np.count_nonzero(mine.log_odds) == np.count_nonzero(ref.log_odds)
 
 
+def test_diagonal_long_beams_stay_inside_the_tile_table():
+    # A 45-degree beam from a 45-degree heading points along world y with its full range,
+    # more than its robot-frame x or y (14.1 m) plus the table margin: it once wrote past the
+    # table (a segfault on fhw).
+    r = 20.0
+    local = np.array([[r / np.sqrt(2), r / np.sqrt(2)]])
+    maps = TileMaps(1, 0.05, tile_size=16)
+    maps.integrate(np.array([[0.0, 0.0, np.pi / 4]]), local, np.ones(1, bool))
+    grid = maps.grid(0)
+    (x0, y0), res = grid.spec.origin, grid.spec.resolution
+    row, col = int(np.floor((r - 0.01 - y0) / res)), int(np.floor((-0.01 - x0) / res))
+    assert grid.log_odds[row - 1:row + 2, col - 1:col + 2].max() == np.float32(0.85)
+
+
 def test_copy_on_write_leaves_other_particles_unchanged():
     local, hit = _scan()
     maps = TileMaps(4, 0.05, tile_size=32)
@@ -246,7 +262,7 @@ def test_scan_likelihood_prefers_the_true_pose():
 
 def test_occupied_points_are_the_occupied_cell_centres_in_the_box():
     local, hit = _room()
-    maps = TileMaps(2, 0.05, tile_size=16)
+    maps = TileMaps(2, 0.05, tile_size=16, hit_means=False)
     maps.integrate(np.array([[0.0, 0.0, 0.0], [0.3, 0.0, 0.0]]), local, hit, only=0)
     pts = maps.occupied_points(0, np.array([0.5, 0.0]), 1.8)
     g = maps.grid(0)
@@ -258,6 +274,23 @@ def test_occupied_points_are_the_occupied_cell_centres_in_the_box():
     np.testing.assert_allclose(np.sort(pts[:, 0] + 10 * pts[:, 1]),
                                np.sort(cx[inside] + 10 * cy[inside]), atol=1e-9)
     assert len(maps.occupied_points(1, np.zeros(2), 5.0)) == 0  # particle 1: nothing mapped
+
+
+def test_cells_keep_the_mean_of_their_hits():
+    # Two hits in one cell, and the cell's mean is their average, not its centre; a later
+    # copy-on-write keeps it for the sharing particle.
+    hits = np.array([[1.012, 0.013], [1.031, 0.041]])
+    maps = TileMaps(2, 0.05, tile_size=16, hit_means=True)
+    for h in hits:
+        maps.integrate(np.zeros((1, 3)), h[None], np.ones(1, bool), only=0)
+    maps.resample(np.array([0, 0]))
+    maps.integrate(np.zeros((1, 3)), np.array([[0.5, 0.5]]), np.ones(1, bool), only=1)
+    for i in (0, 1):
+        pts = maps.occupied_points(i, np.array([1.0, 0.0]), 0.2)
+        np.testing.assert_allclose(pts, [hits.mean(axis=0)], atol=1e-5)
+    d2 = ScanModel(np.array([[1.0215, 0.027]]), maps, 0.05, 1).log_likelihood(
+        np.zeros((1, 3)), np.array([0]))[0]
+    assert d2[0] > -1e-6  # the end point at the mean: distance 0
 
 
 def test_parallel_and_serial_scores_agree():
@@ -326,3 +359,15 @@ def test_correlative_correction_recovers_a_large_odometry_error():
                       config.kernel)
     correction = pf.correlative_correction(model, odometry)
     np.testing.assert_allclose(correction, error, atol=0.02)
+
+
+def test_weight_gain_is_gmappings_normalisation():
+    # gmapping: exp((1 / (ogain N)) (l - l_max)) with l = -sum d² / lsigma; ours is
+    # -sum d² / (2 sigma²), so the factor is 2 sigma / (ogain N).
+    config = RbpfConfig(particles=30, sigma=0.075, observation_gain=3.0)
+    assert weight_gain(config) == pytest.approx(0.15 / 90)
+    d2 = np.array([0.0, 0.01, 0.02])
+    ours = -d2 / (2 * 0.075**2) * weight_gain(config)
+    gmapping = -d2 / 0.075 / (3.0 * 30)
+    np.testing.assert_allclose(ours, gmapping)
+    assert weight_gain(RbpfConfig(observation_gain=None)) == 1.0

@@ -52,6 +52,12 @@ class RbpfConfig(BackendConfig):
     max_range: float = Field(
         20.0, gt=0, description="Beams are used (mapping and likelihood) up to this range, m; "
         "longer beams and no-returns mark free space up to it (gmapping maxUrange).")
+    hit_means: bool = Field(
+        False, description="Cells keep the mean of their hit points and the likelihood (and "
+        "the correlative seed) measures to it, as gmapping's PointAccumulator / cell.mean() "
+        "does; False: to the cell centre. Off: with the correlative seed it was worse (30 "
+        "particles, seeds 0-2: aces 0.34 / 10.0 / 3.67 m against 0.48 / 0.94 / 0.81, fhw "
+        "0.48 / 0.44 against 0.32 / 0.19; docs/rbpf.md).")
     l_occ: float = Field(0.85, description="Log-odds added to a hit's end cell.")
     l_free: float = Field(-0.4, description="Log-odds added to traversed cells.")
     l_clamp: float = Field(5.0, gt=0, description="Log-odds are clamped to [-l_clamp, l_clamp].")
@@ -60,6 +66,12 @@ class RbpfConfig(BackendConfig):
         0.075, gt=0, description="Std of the end point distance in the weight, m (lsigma).")
     kernel: int = Field(
         1, ge=0, le=5, description="Search half-width for the nearest occupied cell, cells.")
+    observation_gain: float | None = Field(
+        3.0, gt=0, description="gmapping's ogain: log weights are scaled by 2 sigma / "
+        "(observation_gain N) before normalisation (filter.weight_gain), which smooths them "
+        "as gmapping does so that N_eff stays high and particles survive until a loop closes. "
+        "None: untempered weights, which made the filter resample at 97 % of the steps "
+        "(intel, 30 particles: mean N_eff 3.7, ATE 3.15 m, against 22.9 and 0.103 m).")
     beam_step: int = Field(1, ge=1, description="Use 1 of every beam_step beams (lskip + 1).")
     likelihood_gain: float = Field(
         1.0, gt=0, description="Log-likelihoods are multiplied by this before weighting (a "

@@ -12,7 +12,8 @@ gmapping's form (Grisetti, Stachniss & Burgard, IEEE T-RO 23(1), 2007):
   mu)^T / eta`` (Eq. 16-17), and weight by ``eta = sum_j tau_j`` (Eq. 18, times the grid cell
   volume so that a failed match falling back to the motion model is on the same scale);
 * then the particle optimiser (:mod:`backends.rbpf.optimisers`), the map update of every
-  particle at its pose, and selective resampling (``N_eff < threshold N``, section V).
+  particle at its pose, and selective resampling (``N_eff < threshold N``, section V) on
+  the weights smoothed as gmapping smooths them (:func:`weight_gain`).
 """
 
 from __future__ import annotations
@@ -126,6 +127,20 @@ def fuse_correction(correction: np.ndarray, covariance: np.ndarray, heading: flo
     return prior @ np.linalg.solve(prior + match, np.asarray(correction, dtype=float))
 
 
+def weight_gain(config: RbpfConfig) -> float:
+    """The factor on the log weights before normalisation and resampling.
+
+    gmapping (``GridSlamProcessor::normalize``) weights particle ``i`` by
+    ``exp(g (l_i - l_max))`` with ``g = 1 / (ogain N)`` on its scan log-likelihood
+    ``l = -sum d² / lsigma``, which is ``2 sigma`` times ours (``-sum d² / (2 sigma²)``, with
+    ``sigma = lsigma``). So the factor is ``2 sigma / (ogain N)``; 1 with
+    ``observation_gain = None`` (untempered weights).
+    """
+    if config.observation_gain is None:
+        return 1.0
+    return 2.0 * config.sigma / (config.observation_gain * config.particles)
+
+
 class ParticleFilter:
     """The particle set (poses, log weights, tile maps) and its per-scan update.
 
@@ -142,7 +157,7 @@ class ParticleFilter:
         self.poses = np.tile(np.asarray(initial_pose, dtype=float), (n, 1))
         self.log_weights = np.zeros(n)
         self.maps = TileMaps(n, config.resolution, config.tile_size, config.l_occ,
-                             config.l_free, config.l_clamp)
+                             config.l_free, config.l_clamp, hit_means=config.hit_means)
         self.alphas = (config.alpha1, config.alpha2, config.alpha3, config.alpha4)
         self.history: list[np.ndarray] = []
         self.parents: list[np.ndarray] = []
@@ -293,7 +308,7 @@ class ParticleFilter:
         best = int(np.argmax(log_w))
         overlap = model.overlap(self.poses[best], best, c.overlap_radius) if len(points) else 0.0
         self.maps.integrate(self.poses, local, hit)
-        weights = normalise_log_weights(log_w)
+        weights = normalise_log_weights(log_w * weight_gain(c))
         indices, n_eff = selective_resample(weights, self.rng, c.resample_threshold,
                                             c.resampling)
         if indices is None:

@@ -4,7 +4,8 @@ The model is gmapping's beam end point model (Grisetti et al., T-RO 2007, sectio
 ``ScanMatcher::score`` / ``likelihoodAndScore`` of its code): for the end point ``e`` of each
 hit, look in the ``(2k + 1)²`` cells around ``e``'s cell for an occupied cell (log-odds > 0)
 whose cell one step back along the beam is free (log-odds < 0), and take the squared distance
-``d²`` from ``e`` to the nearest such cell's centre. A beam adds ``-d² / (2 sigma²)`` to the
+``d²`` from ``e`` to the nearest such cell's mean hit point (gmapping's ``cell.mean()``; the
+cell centre when the maps keep no means). A beam adds ``-d² / (2 sigma²)`` to the
 log-likelihood, and ``-d_null² / (2 sigma²)`` when no cell qualifies, with
 ``d_null² = 2 ((k + 1/2) resolution)²`` (the worst in-window distance): a truncated
 likelihood field, robust to unexplained beams. Every kernel scores a batch of poses, each
@@ -17,7 +18,7 @@ from __future__ import annotations
 import numba
 import numpy as np
 
-from backends.rbpf.maps import TileMaps
+from backends.rbpf.maps import MEAN_SCALE, TileMaps
 
 
 #: Batches of fewer poses are scored on one thread: starting the threads costs more than
@@ -47,7 +48,17 @@ def _tile(table, tr0, tc0, bits, r, c):
 
 
 @numba.njit(inline="always")
-def _beam_d2(pool, table, tr0, tc0, bits, mask, ex, ey, fx, fy, inv, res, k, null_d2):
+def _cell_point(means, use_means, t, i, j, r, c, res):
+    """World point of cell ``(r, c)`` (slot ``t``, in-tile ``(i, j)``): its mean hit or centre."""
+    if use_means:
+        return ((c + 0.5 + means[t, i, j, 0] / MEAN_SCALE) * res,
+                (r + 0.5 + means[t, i, j, 1] / MEAN_SCALE) * res)
+    return (c + 0.5) * res, (r + 0.5) * res
+
+
+@numba.njit(inline="always")
+def _beam_d2(pool, means, use_means, table, tr0, tc0, bits, mask, ex, ey, fx, fy, inv, res, k,
+             null_d2):
     """Squared distance from end point ``(ex, ey)`` to the nearest qualifying occupied cell."""
     r, c = np.int64(np.floor(ey * inv)), np.int64(np.floor(ex * inv))
     fr, fc = np.int64(np.floor(fy * inv)) - r, np.int64(np.floor(fx * inv)) - c
@@ -65,7 +76,7 @@ def _beam_d2(pool, table, tr0, tc0, bits, mask, ex, ey, fx, fy, inv, res, k, nul
                 j = (c + dc) & mask
                 if tile[i, j] <= 0.0 or tile[i + fr, j + fc] >= 0.0:
                     continue
-                cx, cy = (c + dc + 0.5) * res, (r + dr + 0.5) * res
+                cx, cy = _cell_point(means, use_means, t, i, j, r + dr, c + dc, res)
                 best = min(best, (ex - cx) ** 2 + (ey - cy) ** 2)
         return best
     for dr in range(-k, k + 1):
@@ -74,14 +85,15 @@ def _beam_d2(pool, table, tr0, tc0, bits, mask, ex, ey, fx, fy, inv, res, k, nul
                 continue
             if _read(pool, table, tr0, tc0, bits, mask, r + dr + fr, c + dc + fc) >= 0.0:
                 continue
-            cx, cy = (c + dc + 0.5) * res, (r + dr + 0.5) * res
+            cx, cy = _cell_point(means, use_means, _tile(table, tr0, tc0, bits, r + dr, c + dc),
+                                 (r + dr) & mask, (c + dc) & mask, r + dr, c + dc, res)
             best = min(best, (ex - cx) ** 2 + (ey - cy) ** 2)
     return best
 
 
 @numba.njit(inline="always")
-def _score_one(pool, table, tr0, tc0, bits, mask, x, y, t, bx, by, ux, uy, inv, res, k,
-               null_d2):
+def _score_one(pool, means, use_means, table, tr0, tc0, bits, mask, x, y, t, bx, by, ux, uy,
+               inv, res, k, null_d2):
     c, s = np.cos(t), np.sin(t)
     total = 0.0
     matched = 0
@@ -89,38 +101,40 @@ def _score_one(pool, table, tr0, tc0, bits, mask, x, y, t, bx, by, ux, uy, inv, 
         ex, ey = x + c * bx[j] - s * by[j], y + s * bx[j] + c * by[j]
         fx = ex - res * (c * ux[j] - s * uy[j])
         fy = ey - res * (s * ux[j] + c * uy[j])
-        d2 = _beam_d2(pool, table, tr0, tc0, bits, mask, ex, ey, fx, fy, inv, res, k, null_d2)
+        d2 = _beam_d2(pool, means, use_means, table, tr0, tc0, bits, mask, ex, ey, fx, fy, inv,
+                      res, k, null_d2)
         total += d2
         matched += d2 < null_d2
     return total, matched
 
 
 @numba.njit(cache=True, parallel=True)
-def score_kernel(pool, tables, tr0, tc0, bits, owners, poses, bx, by, ux, uy, inv, res, k,
-                 null_d2, out_d2, out_matched):  # pragma: no cover (jit)
+def score_kernel(pool, means, use_means, tables, tr0, tc0, bits, owners, poses, bx, by, ux, uy,
+                 inv, res, k, null_d2, out_d2, out_matched):  # pragma: no cover (jit)
     """Sum of capped squared distances of each pose ``m`` against map ``owners[m]``."""
     mask = (1 << bits) - 1
     for m in numba.prange(poses.shape[0]):
         out_d2[m], out_matched[m] = _score_one(
-            pool, tables[owners[m]], tr0, tc0, bits, mask, poses[m, 0], poses[m, 1],
-            poses[m, 2], bx, by, ux, uy, inv, res, k, null_d2)
+            pool, means, use_means, tables[owners[m]], tr0, tc0, bits, mask, poses[m, 0],
+            poses[m, 1], poses[m, 2], bx, by, ux, uy, inv, res, k, null_d2)
 
 
 @numba.njit(cache=True)
-def score_kernel_serial(pool, tables, tr0, tc0, bits, owners, poses, bx, by, ux, uy, inv, res, k,
-                 null_d2, out_d2, out_matched):  # pragma: no cover (jit)
-    """(Serial :func:`score_kernel`, for small batches.) Sum of capped squared distances of each pose ``m`` against map ``owners[m]``."""
+def score_kernel_serial(pool, means, use_means, tables, tr0, tc0, bits, owners, poses, bx, by,
+                        ux, uy, inv, res, k, null_d2, out_d2,
+                        out_matched):  # pragma: no cover (jit)
+    """:func:`score_kernel` on one thread, for small batches."""
     mask = (1 << bits) - 1
     for m in range(poses.shape[0]):
         out_d2[m], out_matched[m] = _score_one(
-            pool, tables[owners[m]], tr0, tc0, bits, mask, poses[m, 0], poses[m, 1],
-            poses[m, 2], bx, by, ux, uy, inv, res, k, null_d2)
+            pool, means, use_means, tables[owners[m]], tr0, tc0, bits, mask, poses[m, 0],
+            poses[m, 1], poses[m, 2], bx, by, ux, uy, inv, res, k, null_d2)
 
 
 @numba.njit(cache=True, parallel=True)
-def hill_climb_kernel(pool, tables, tr0, tc0, bits, starts, bx, by, ux, uy, inv, res, k,
-                      null_d2, step_xy, step_t, refinements, centres, prior, out, out_d2,
-                      out_matched, out_evals):  # pragma: no cover (jit)
+def hill_climb_kernel(pool, means, use_means, tables, tr0, tc0, bits, starts, bx, by, ux, uy,
+                      inv, res, k, null_d2, step_xy, step_t, refinements, centres, prior, out,
+                      out_d2, out_matched, out_evals):  # pragma: no cover (jit)
     """gmapping's ``ScanMatcher::optimize`` as an opportunistic compass search: from each start,
     try the moves ±x, ±y, ±theta of the current step, beginning with the last successful one,
     and take the first that lowers the cost; when none does, halve the steps — ``refinements``
@@ -135,8 +149,8 @@ def hill_climb_kernel(pool, tables, tr0, tc0, bits, starts, bx, by, ux, uy, inv,
         x, y, t = starts[p, 0], starts[p, 1], starts[p, 2]
         gx, gy, gt = centres[p, 0], centres[p, 1], centres[p, 2]
         gc, gs = np.cos(gt), np.sin(gt)
-        best, matched = _score_one(pool, table, tr0, tc0, bits, mask, x, y, t, bx, by, ux, uy,
-                                   inv, res, k, null_d2)
+        best, matched = _score_one(pool, means, use_means, table, tr0, tc0, bits, mask, x, y,
+                                   t, bx, by, ux, uy, inv, res, k, null_d2)
         scan = best
         ex, ey = gc * (x - gx) + gs * (y - gy), -gs * (x - gx) + gc * (y - gy)
         et = (t - gt + np.pi) % (2 * np.pi) - np.pi
@@ -151,8 +165,8 @@ def hill_climb_kernel(pool, tables, tr0, tc0, bits, starts, bx, by, ux, uy, inv,
                 cx = x + sxy * ((d == 0) - (d == 1))
                 cy = y + sxy * ((d == 2) - (d == 3))
                 ct = t + st * ((d == 4) - (d == 5))
-                v, mt = _score_one(pool, table, tr0, tc0, bits, mask, cx, cy, ct, bx, by, ux,
-                                   uy, inv, res, k, null_d2)
+                v, mt = _score_one(pool, means, use_means, table, tr0, tc0, bits, mask, cx, cy,
+                                   ct, bx, by, ux, uy, inv, res, k, null_d2)
                 ex = gc * (cx - gx) + gs * (cy - gy)
                 ey = -gs * (cx - gx) + gc * (cy - gy)
                 et = (ct - gt + np.pi) % (2 * np.pi) - np.pi
@@ -221,7 +235,7 @@ class ScanModel:
 
     def _args(self):
         m = self.maps
-        return m.pool, m.tables, m.tile_row0, m.tile_col0, m.bits
+        return m.pool, m.means, m.hit_means, m.tables, m.tile_row0, m.tile_col0, m.bits
 
     def log_likelihood(self, poses: np.ndarray, owners: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
         """``log p(z | m_owner, x)`` of each pose, and its number of matched beams.

@@ -8,6 +8,12 @@ writes into one that another particle also references (``refcount > 1``): memory
 what the particles change, not with ``N`` full grids (Grisetti et al. 2007, section VI, share
 map parts between particles through a tree; tiles are the array-friendly form of that).
 
+With ``hit_means`` each cell also keeps the running mean of the hit end points that fell
+into it, as gmapping's ``PointAccumulator`` does (its likelihood measures the distance to that
+mean, not to the cell centre, so the map resolves walls below the cell size): ``means[t, i,
+j]`` holds the mean's offset from the cell centre in cells (x, y, in units of
+``1 / MEAN_SCALE``) and the hit count, as int16: 6 bytes per cell.
+
 Cells follow the world lattice of :mod:`toolkit.grid.spec` (cell ``floor(v / resolution)``,
 rows are y), tile ``(row >> log2 T, col >> log2 T)``, and beams are traced with the line model
 of :mod:`toolkit.grid.raycast` (the same cells as its kernels: fixed-point Bresenham, empty
@@ -27,10 +33,14 @@ from toolkit.grid.spec import GridSpec
 _RECIP = raycast.reciprocal_table()
 #: Spare tiles kept around the area the particles can reach when the tables grow.
 TABLE_MARGIN = 4
+#: Hit counts stop here, so the running mean of a cell's hits forgets very old ones slowly.
+MAX_HITS = 1000
+#: Mean hit offsets (in cells, within +-0.5) are stored as int16 in units of 1 / MEAN_SCALE.
+MEAN_SCALE = 60000.0
 
 
 @numba.njit(inline="always")
-def _own_tile(pool, refcount, table, ti, tj, free, nf):
+def _own_tile(pool, means, use_means, refcount, table, ti, tj, free, nf):
     """Pool slot of tile ``(ti, tj)`` of one particle, made private first (copy-on-write):
     an unknown tile gets a fresh zero tile, a shared one (``refcount > 1``) a copy."""
     t = table[ti, tj]
@@ -38,12 +48,16 @@ def _own_tile(pool, refcount, table, ti, tj, free, nf):
         nf -= 1
         t = free[nf]
         pool[t, :, :] = 0.0
+        if use_means:
+            means[t] = 0.0
         refcount[t] = 1
         table[ti, tj] = t
     elif refcount[t] > 1:
         nf -= 1
         s = free[nf]
         pool[s, :, :] = pool[t, :, :]
+        if use_means:
+            means[s] = means[t]
         refcount[t] -= 1
         refcount[s] = 1
         table[ti, tj] = s
@@ -52,11 +66,13 @@ def _own_tile(pool, refcount, table, ti, tj, free, nf):
 
 
 @numba.njit(cache=True)
-def integrate_kernel(pool, refcount, tables, tr0, tc0, bits, free, nf, start, stop, poses, lx,
-                     ly, hit, inv, recip, l_occ, l_free, lo, hi):  # pragma: no cover (jit)
+def integrate_kernel(pool, means, use_means, refcount, tables, tr0, tc0, bits, free, nf, start,
+                     stop, poses, lx, ly, hit, inv, recip, l_occ, l_free, lo,
+                     hi):  # pragma: no cover (jit)
     """Trace one scan from the pose of every particle ``start .. stop - 1`` into its map.
 
     ``poses`` (N, 3), ``lx, ly, hit`` (B,) the beam end points (robot frame) and hit flags.
+    With ``use_means`` a hit also updates the running mean of its end cell's hits.
     ``free[:nf]`` are free pool slots. Stops before a particle whose scan could need more tiles
     than are free. Returns ``(next particle, nf)``: ``next == stop`` when all are done.
     """
@@ -64,14 +80,16 @@ def integrate_kernel(pool, refcount, tables, tr0, tc0, bits, free, nf, start, st
     n, b = stop, lx.shape[0]
     rows = np.empty(b, np.int64)
     cols = np.empty(b, np.int64)
+    ex = np.empty(b)  # end points in cell units
+    ey = np.empty(b)
     for p in range(start, n):
         px, py = poses[p, 0], poses[p, 1]
         c, s = np.cos(poses[p, 2]), np.sin(poses[p, 2])
         rs, cs = np.int64(np.floor(py * inv)), np.int64(np.floor(px * inv))
         rmin, rmax, cmin, cmax = rs, rs, cs, cs
         for j in range(b):
-            rows[j] = np.int64(np.floor((py + s * lx[j] + c * ly[j]) * inv))
-            cols[j] = np.int64(np.floor((px + c * lx[j] - s * ly[j]) * inv))
+            ex[j], ey[j] = (px + c * lx[j] - s * ly[j]) * inv, (py + s * lx[j] + c * ly[j]) * inv
+            rows[j], cols[j] = np.int64(np.floor(ey[j])), np.int64(np.floor(ex[j]))
             rmin, rmax = min(rmin, rows[j]), max(rmax, rows[j])
             cmin, cmax = min(cmin, cols[j]), max(cmax, cols[j])
         need = ((rmax >> bits) - (rmin >> bits) + 1) * ((cmax >> bits) - (cmin >> bits) + 1)
@@ -95,11 +113,24 @@ def integrate_kernel(pool, refcount, tables, tr0, tc0, bits, free, nf, start, st
                     r, cc = rows[j], cols[j]
                 ti, tj = (r >> bits) - tr0, (cc >> bits) - tc0
                 if ti != cur_i or tj != cur_j:
-                    t, nf = _own_tile(pool, refcount, table, ti, tj, free, nf)
+                    if ti < 0 or tj < 0 or ti >= table.shape[0] or tj >= table.shape[1]:
+                        raise IndexError("beam leaves the tile table (cover() too small)")
+                    t, nf = _own_tile(pool, means, use_means, refcount, table, ti, tj, free,
+                                      nf)
                     cur_i, cur_j = ti, tj
-                delta = l_occ if (k == a and hit[j]) else l_free
+                end_hit = k == a and hit[j]
+                delta = l_occ if end_hit else l_free
                 v = pool[t, r & mask, cc & mask] + delta
                 pool[t, r & mask, cc & mask] = min(max(v, lo), hi)
+                if use_means and end_hit:
+                    cell = means[t, r & mask, cc & mask]
+                    count = min(np.int64(cell[2]) + 1, MAX_HITS)
+                    mx, my = cell[0] / MEAN_SCALE, cell[1] / MEAN_SCALE
+                    mx += (min(max(ex[j] - cc - 0.5, -0.5), 0.5) - mx) / count
+                    my += (min(max(ey[j] - r - 0.5, -0.5), 0.5) - my) / count
+                    cell[0] = np.int16(np.rint(mx * MEAN_SCALE))
+                    cell[1] = np.int16(np.rint(my * MEAN_SCALE))
+                    cell[2] = np.int16(count)
                 acc += slope
     return n, nf
 
@@ -117,16 +148,22 @@ class TileMaps:
         Tile side in cells, a power of two.
     l_occ, l_free, l_clamp : float
         Log-odds update and clamping (see :class:`toolkit.grid.logodds.LogOddsGrid`).
+    hit_means : bool
+        Keep each cell's mean hit point (gmapping); 6 more bytes per cell.
     """
 
     def __init__(self, n: int, resolution: float, tile_size: int = 32, l_occ: float = 0.85,
-                 l_free: float = -0.4, l_clamp: float = 5.0, capacity: int = 256):
+                 l_free: float = -0.4, l_clamp: float = 5.0, capacity: int = 256,
+                 hit_means: bool = False):
         if tile_size & (tile_size - 1):
             raise ValueError("tile_size must be a power of two")
         self.resolution, self.tile_size = resolution, tile_size
         self.bits = tile_size.bit_length() - 1
         self.l_occ, self.l_free, self.l_clamp = l_occ, l_free, l_clamp
         self.pool = np.zeros((capacity, tile_size, tile_size), np.float32)
+        self.hit_means = hit_means
+        self.means = np.zeros((capacity if hit_means else 1, tile_size, tile_size, 3),
+                              np.int16)
         self.refcount = np.zeros(capacity, np.int32)
         self.tables = np.full((n, 1, 1), -1, np.int32)
         self.tile_row0 = self.tile_col0 = 0
@@ -165,6 +202,10 @@ class TileMaps:
         pool = np.zeros((new_cap, self.tile_size, self.tile_size), np.float32)
         pool[:cap] = self.pool
         self.pool = pool
+        if self.hit_means:
+            means = np.zeros((new_cap,) + self.means.shape[1:], np.int16)
+            means[:cap] = self.means
+            self.means = means
         self.refcount = np.concatenate([self.refcount, np.zeros(new_cap - cap, np.int32)])
         self._refresh_free()
 
@@ -186,7 +227,8 @@ class TileMaps:
         only : int, optional
             Update this particle's map alone.
         """
-        reach = np.abs(local).max(initial=0.0) + 2 * self.resolution
+        # A beam reaches its range in any world direction, not just its robot-frame x or y.
+        reach = np.hypot(local[:, 0], local[:, 1]).max(initial=0.0) + 2 * self.resolution
         self.cover(poses[:, :2].min(axis=0) - reach, poses[:, :2].max(axis=0) + reach)
         poses = np.ascontiguousarray(poses, dtype=np.float64)
         lx, ly = np.ascontiguousarray(local[:, 0]), np.ascontiguousarray(local[:, 1])
@@ -194,10 +236,10 @@ class TileMaps:
         start, stop = (0, self.n) if only is None else (only, only + 1)
         while start < stop:
             start, nf = integrate_kernel(
-                self.pool, self.refcount, self.tables, self.tile_row0, self.tile_col0,
-                self.bits, self._free, self._n_free, start, stop, poses, lx, ly, hit,
-                1.0 / self.resolution, _RECIP, self.l_occ, self.l_free, -self.l_clamp,
-                self.l_clamp)
+                self.pool, self.means, self.hit_means, self.refcount, self.tables,
+                self.tile_row0, self.tile_col0, self.bits, self._free, self._n_free, start,
+                stop, poses, lx, ly, hit, 1.0 / self.resolution, _RECIP, self.l_occ,
+                self.l_free, -self.l_clamp, self.l_clamp)
             self._n_free = nf
             if start < stop:
                 self._grow_pool(self.tables[0].size)
@@ -222,11 +264,13 @@ class TileMaps:
         return int(np.count_nonzero(self.tables >= 0))
 
     def occupied_points(self, i: int, center_xy: np.ndarray, radius: float) -> np.ndarray:
-        """Centres of particle ``i``'s occupied cells (log-odds > 0) within the square of
-        half-width ``radius`` around ``center_xy`` (world, m), shape (K, 2)."""
+        """Particle ``i``'s occupied cells (log-odds > 0) within the square of half-width
+        ``radius`` around ``center_xy`` (world, m), shape (K, 2): their mean hit points with
+        ``hit_means``, else their centres."""
         inv = 1.0 / self.resolution
         (cx, cy), r = np.asarray(center_xy, dtype=float), float(radius)
-        return occupied_kernel(self.pool, self.tables[i], self.tile_row0, self.tile_col0,
+        return occupied_kernel(self.pool, self.means, self.hit_means, self.tables[i],
+                               self.tile_row0, self.tile_col0,
                                self.bits, int(np.floor((cy - r) * inv)),
                                int(np.floor((cy + r) * inv)), int(np.floor((cx - r) * inv)),
                                int(np.floor((cx + r) * inv)), self.resolution, 0.0)
@@ -246,10 +290,11 @@ class TileMaps:
 
 
 @numba.njit(cache=True)
-def occupied_kernel(pool, table, tr0, tc0, bits, r_lo, r_hi, c_lo, c_hi, res,
+def occupied_kernel(pool, means, use_means, table, tr0, tc0, bits, r_lo, r_hi, c_lo, c_hi, res,
                     threshold):  # pragma: no cover (jit)
-    """Centres (K, 2) of the cells of one particle's map with log-odds above ``threshold``
-    in rows ``r_lo .. r_hi``, columns ``c_lo .. c_hi`` (inclusive, world cells)."""
+    """Centres (or, with ``use_means``, mean hit points) (K, 2) of the cells of one particle's
+    map with log-odds above ``threshold`` in rows ``r_lo .. r_hi``, columns ``c_lo .. c_hi``
+    (inclusive, world cells)."""
     size = 1 << bits
     ti_lo, ti_hi = max((r_lo >> bits) - tr0, 0), min((r_hi >> bits) - tr0, table.shape[0] - 1)
     tj_lo, tj_hi = max((c_lo >> bits) - tc0, 0), min((c_hi >> bits) - tc0, table.shape[1] - 1)
@@ -275,6 +320,9 @@ def occupied_kernel(pool, table, tr0, tc0, bits, r_lo, r_hi, c_lo, c_hi, res,
                     cc = col0 + j
                     if cc < c_lo or cc > c_hi or pool[t, i, j] <= threshold:
                         continue
-                    out[k, 0], out[k, 1] = (cc + 0.5) * res, (r + 0.5) * res
+                    mx = my = 0.0
+                    if use_means:
+                        mx, my = means[t, i, j, 0] / MEAN_SCALE, means[t, i, j, 1] / MEAN_SCALE
+                    out[k, 0], out[k, 1] = (cc + 0.5 + mx) * res, (r + 0.5 + my) * res
                     k += 1
     return out[:k]
