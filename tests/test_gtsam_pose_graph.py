@@ -13,7 +13,7 @@ from pydantic import ValidationError
 
 import backends.gtsam_pose_graph  # noqa: F401  (registers "gtsam-pose-graph")
 from backends.gtsam_pose_graph import (
-    GtsamPoseGraphBackend, GtsamPoseGraphConfig, frontend, matching)
+    GtsamPoseGraphBackend, GtsamPoseGraphConfig, frontend, matching, refine)
 from evaluation.ate import ate
 from toolkit import se2
 from toolkit.errors import MissingDependencyError, NotApplicableError
@@ -158,6 +158,24 @@ def test_interpolation_keeps_key_poses_and_adds_odometry():
     assert gap.max() < 1e-12
     assert np.hypot(*(blended[2, :2] - key_poses[1, :2])) < np.hypot(*(poses[2, :2]
                                                                          - key_poses[1, :2]))
+
+
+def test_refinement_pulls_scans_between_keys_onto_the_key_map(loop):
+    keys = frontend.select_key_scans(loop.odometry, distance=0.3, rotation=0.3)
+    truth = loop.reference.poses
+    rng = np.random.default_rng(1)
+    noisy = truth + rng.normal(0.0, [0.04, 0.04, 0.02], truth.shape)
+    noisy[keys] = truth[keys]
+    points = frontend.key_scan_points(loop.scans, keys)
+    config = GtsamPoseGraphConfig().refine_matcher
+    refined, count = refine.refine_between_keys(loop.scans, keys, points, truth[keys], noisy,
+                                                config)
+    inner = np.setdiff1d(np.arange(len(truth)), keys)
+    assert count > 0.9 * len(inner)
+    np.testing.assert_array_equal(refined[keys], truth[keys])
+    before = np.hypot(*(noisy[inner, :2] - truth[inner, :2]).T)
+    after = np.hypot(*(refined[inner, :2] - truth[inner, :2]).T)
+    assert np.median(after) < 0.25 * np.median(before)
 
 
 def test_loop_candidates_respect_gap_radius_and_spacing():

@@ -30,7 +30,7 @@ from typing import Any
 
 import numpy as np
 
-from backends.gtsam_pose_graph import frontend, matching
+from backends.gtsam_pose_graph import frontend, matching, refine
 from backends.gtsam_pose_graph.config import GtsamPoseGraphConfig
 from backends.gtsam_pose_graph.graph import GrowingGraph
 from toolkit import se2
@@ -85,6 +85,8 @@ class GtsamPoseGraphBackend(Backend):
         ``loops_injected``, ``odometry_fallbacks`` (wheel edge only), ``odometry_retries``,
         ``wheel_edges_gated``, ``optimizations``, ``iterations``, ``initial_error`` and
         ``final_error`` (gtsam's graph error at the front end's poses and at the result),
+        ``scans_refined`` (with ``interpolation: match``: scans between keys whose match was
+        kept),
         ``seconds`` (wall time of the whole run), ``config``.
         """
         started = time.perf_counter()
@@ -120,9 +122,14 @@ class GtsamPoseGraphBackend(Backend):
         # Re-anchor rigidly: node 0 exactly at the initial pose (the prior holds it to ~1e-9).
         key_poses = se2.compose(log.initial_pose,
                                 se2.between(graph.poses[0], graph.poses[: graph.n]))
+        cfg = self.config
         poses = frontend.interpolate_trajectory(log.odometry, keys, key_poses,
-                                               self.config.interpolation == "blend")
+                                               cfg.interpolation in ("blend", "match"))
         diag = self._diag
+        if cfg.interpolation == "match":
+            poses, diag["scans_refined"] = refine.refine_between_keys(
+                log.scans, keys, self._points, key_poses, poses, cfg.refine_matcher,
+                cfg.refine_neighbours, cfg.odometry_min_score)
         diag.update(figures, key_nodes=int(len(keys)), key_steps=keys.tolist(),
                     loops_accepted=len(diag["loops"]), optimizations=graph.optimizations,
                     seconds=time.perf_counter() - started, config=self.config.model_dump())

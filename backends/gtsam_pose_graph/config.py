@@ -22,6 +22,10 @@ def _odometry_matcher() -> ScanMatchConfig:
     return ScanMatchConfig(window_xy=0.4, window_theta=0.35, max_range=30.0)
 
 
+def _refine_matcher() -> ScanMatchConfig:
+    return ScanMatchConfig(window_xy=0.15, window_theta=0.06, max_range=30.0)
+
+
 def _odometry_retry() -> ScanMatchConfig:
     return ScanMatchConfig(resolution=0.1, sigma=0.1, window_xy=1.2, window_theta=0.6,
                            coarse_factor=8, icp="none", max_range=30.0)
@@ -47,12 +51,21 @@ class GtsamPoseGraphConfig(BackendConfig):
     key_rotation: float = Field(
         0.3, gt=0,
         description="... or turned this much since the last key scan, rad.")
-    interpolation: Literal["odometry", "blend"] = Field(
-        "blend",
+    interpolation: Literal["odometry", "blend", "match"] = Field(
+        "match",
         description="Pose of a scan between key scans: 'odometry', the last key pose composed "
         "with the wheel odometry since it; 'blend', the same with the mismatch at the next key "
         "pose spread linearly over the steps in between (no jump at the key; on freiburg-079, "
-        "0.3 m keys, ATE 0.087 instead of 0.095 m; identical where every scan is a key).")
+        "0.3 m keys, ATE 0.087 instead of 0.095 m; identical where every scan is a key); "
+        "'match' (the default), 'blend' and then each such scan matched against the "
+        "optimised key scans round it (refine.py, refine_matcher; freiburg-079 0.0835 m "
+        "against 0.087 m with 'blend').")
+    refine_matcher: ScanMatchConfig = Field(
+        default_factory=_refine_matcher,
+        description="Matcher of interpolation 'match', started from the blended pose.")
+    refine_neighbours: int = Field(
+        2, ge=1, description="Interpolation 'match': key scans on either side of a scan's "
+        "interval that make up its submap.")
     # Odometry edges: key scan against the submap of the previous key scans.
     submap_scans: int = Field(
         10, ge=1,
