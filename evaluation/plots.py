@@ -49,12 +49,14 @@ def plot_map(grid: CountGrid, trajectories: Mapping[str, Trajectory], path: Path
 
 
 def plot_convergence(series: Mapping[str, Sequence[float]], path: Path, title: str = "",
-                     ylabel: str = "fitness F (lower is better)") -> Path:
-    """Fitness per generation, one line per series (the Duckett paper's Fig. 4)."""
+                     ylabel: str = "fitness F (lower is better)",
+                     xlabel: str = "generation") -> Path:
+    """One line per series against its index: fitness per generation (the Duckett paper's
+    Fig. 4), or any per-step series such as a particle filter's N_eff."""
     fig, ax = plt.subplots(figsize=(7, 4))
     for label, values in series.items():
         ax.plot(np.arange(len(values)), values, label=label)
-    _finish(ax, title, "generation", ylabel)
+    _finish(ax, title, xlabel, ylabel)
     return _save(fig, path)
 
 

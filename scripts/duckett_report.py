@@ -8,28 +8,19 @@ re-computes them, and prints Markdown: mean ± std over seeds per dataset and ba
 
 from __future__ import annotations
 
-import json
 import sys
 from collections import defaultdict
 from pathlib import Path
 
 import numpy as np
 
-
-def _runs(folder: Path):
-    for row_file in sorted(folder.glob("runs/*/*/*/row.json")):
-        row = json.loads(row_file.read_text())
-        if row["status"] != "ok":
-            continue
-        diag_file = row_file.parent / "diagnostics.json"
-        diag = json.loads(diag_file.read_text()) if diag_file.is_file() else {}
-        yield row, diag
+from toolkit.runner.execute import finished_runs
 
 
 def collect(folders: list[Path]) -> dict:
     table: dict = defaultdict(lambda: defaultdict(lambda: defaultdict(list)))
     for folder in folders:
-        for row, diag in _runs(folder):
+        for row, diag in finished_runs(folder):
             cell = table[row["dataset"]][row["backend"]]
             cell["ate"].append(row["metrics"]["ate_rmse"])
             cell["wall"].append(row["wall_s"])

@@ -7,6 +7,7 @@ from helpers import write_experiment
 
 from toolkit.config.loading import load_experiment
 from toolkit.datapath import resolve_data_path
+from toolkit.runner.execute import finished_runs
 from toolkit.runner.store import ResultStore
 from toolkit.runner.sweep import run_experiment
 
@@ -44,6 +45,14 @@ def test_sweep_stores_rows_and_run_folders(tmp_path):
         assert (folder / name).is_file(), name
     manifest = json.loads((folder / "manifest.json").read_text())
     assert manifest["cpu_count"] >= 1 and manifest["packages"]["numpy"]
+
+
+def test_finished_runs_yields_ok_rows_with_their_diagnostics(tmp_path):
+    result = _run(tmp_path)
+    runs = list(finished_runs(result.output))
+    assert sorted((row["dataset"], row["seed"]) for row, _ in runs) == [("sim", 0), ("sim", 1)]
+    assert all(row["status"] == "ok" and isinstance(diag, dict) for row, diag in runs)
+    assert all("ate_rmse" in row["metrics"] for row, _ in runs)
 
 
 def test_rerun_skips_finished_and_recovers_orphans(tmp_path):

@@ -12,6 +12,7 @@ import os
 import shutil
 import time
 import traceback
+from collections.abc import Iterator
 from pathlib import Path
 from typing import Any
 
@@ -122,6 +123,18 @@ def read_row(run_dir: Path, status: str | None = None) -> dict[str, Any] | None:
     except (OSError, ValueError):
         return None
     return row if status is None or row.get("status") == status else None
+
+
+def finished_runs(results: Path) -> Iterator[tuple[dict[str, Any], dict[str, Any]]]:
+    """``(row, diagnostics)`` of every finished (``ok``) run folder under an experiment's
+    output folder ``results`` (``runs/<dataset>/<backend>/<run>/``), in path order;
+    ``diagnostics`` is ``{}`` where the backend wrote none."""
+    for row_file in sorted(Path(results).glob(f"runs/*/*/*/{ROW_FILE}")):
+        row = read_row(row_file.parent, status="ok")
+        if row is None:
+            continue
+        diag_file = row_file.parent / "diagnostics.json"
+        yield row, json.loads(diag_file.read_text()) if diag_file.is_file() else {}
 
 
 def _write_json(path: Path, data: Any) -> None:
