@@ -9,3 +9,4 @@ from backends import duckett_ga  # noqa: F401
 from backends import kiss_icp_odometry  # noqa: F401  (registers "kiss-icp")
 from backends import pso_ga  # noqa: F401  (registers "pso-ga")
 from backends import gtsam_pose_graph  # noqa: F401  (registers "gtsam-pose-graph")
+from backends import rbpf  # noqa: F401  (registers "rbpf")

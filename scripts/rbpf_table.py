@@ -57,7 +57,8 @@ def main(results: Path, figures: Path) -> None:
         cells = []
         for column in COLUMNS:
             values = [r[column] for r in runs if r.get(column) is not None]
-            cells.append(f"{np.mean(values):.3f} ± {np.std(values):.3f}" if values else "—")
+            spread = np.std(values, ddof=1) if len(values) > 1 else 0.0  # as `slamkit table`
+            cells.append(f"{np.mean(values):.3f} ± {spread:.3f}" if values else "—")
         print(f"| {dataset} | {label} | {len(runs)} | " + " | ".join(cells) + " |")
     for dataset, series in sorted(curves.items()):
         path = plots.plot_convergence(series, figures / f"n_eff-{dataset}.png",

@@ -97,9 +97,14 @@ def test_diagnostics_are_json_and_consistent(firefly_run, loop):
     assert firefly_run.grid_map.log_odds.max() > 0
 
 
-def test_map_sharing_keeps_memory_well_below_n_grids(firefly_run):
+def test_map_sharing_keeps_memory_well_below_n_grids(loop, firefly_run):
     d = firefly_run.diagnostics
-    assert d["distinct_tiles"] < 0.4 * d["referenced_tiles"]
+    assert d["distinct_tiles"] < 0.1 * d["particles"] * d["grid_tiles"]
+    assert d["distinct_tiles"] < d["referenced_tiles"]
+    # Resampling at every scan: particles then share most of their tiles.
+    shared = RbpfBackend(RbpfConfig(resample_threshold=1.0, **FAST)).run(
+        loop.head(200), np.random.default_rng(0)).diagnostics
+    assert shared["distinct_tiles"] < 0.4 * shared["referenced_tiles"]
 
 
 def test_update_thresholds_skip_scans_and_fill_in_by_odometry(loop):

@@ -371,3 +371,4 @@ def test_weight_gain_is_gmappings_normalisation():
     gmapping = -d2 / 0.075 / (3.0 * 30)
     np.testing.assert_allclose(ours, gmapping)
     assert weight_gain(RbpfConfig(observation_gain=None)) == 1.0
+    assert weight_gain(RbpfConfig(proposal="odometry")) == 1.0  # plain SIR: untempered

@@ -38,7 +38,8 @@ class RbpfBackend(OnlineBackend):
     ``overlap`` (the paper's measure, m, lower is better), ``matched_fraction`` (particles
     whose scan match was used), ``evaluations`` (likelihood evaluations of the optimiser), ``match_evaluations``
     (of the scan matcher) and ``seconds``;
-    plus ``distinct_tiles`` / ``referenced_tiles`` of the maps at the end.
+    plus ``distinct_tiles`` / ``referenced_tiles`` of the maps at the end, and ``grid_tiles``,
+    the tiles of one full grid over the mapped area (N full grids hold N times that).
     """
 
     config: RbpfConfig
@@ -88,6 +89,7 @@ class RbpfBackend(OnlineBackend):
             "mean_n_eff": float(np.mean(diag.n_eff)) if diag.n_eff else None,
             "distinct_tiles": f.maps.distinct_tiles(),
             "referenced_tiles": f.maps.referenced_tiles(),
+            "grid_tiles": int(f.maps.tables[0].size),
             "tile_size": self.config.tile_size,
         }
         return Estimate(trajectory=Trajectory(log.stamps, poses), grid_map=f.maps.grid(best),

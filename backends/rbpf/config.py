@@ -71,7 +71,8 @@ class RbpfConfig(BackendConfig):
         "(observation_gain N) before normalisation (filter.weight_gain), which smooths them "
         "as gmapping does so that N_eff stays high and particles survive until a loop closes. "
         "None: untempered weights, which made the filter resample at 97 % of the steps "
-        "(intel, 30 particles: mean N_eff 3.7, ATE 3.15 m, against 22.9 and 0.103 m).")
+        "(intel, 30 particles: mean N_eff 3.7, ATE 3.15 m, against 22.9 and 0.103 m). "
+        "Used with the improved proposal only; plain SIR weights are untempered.")
     beam_step: int = Field(1, ge=1, description="Use 1 of every beam_step beams (lskip + 1).")
     likelihood_gain: float = Field(
         1.0, gt=0, description="Log-likelihoods are multiplied by this before weighting (a "

@@ -134,9 +134,11 @@ def weight_gain(config: RbpfConfig) -> float:
     ``exp(g (l_i - l_max))`` with ``g = 1 / (ogain N)`` on its scan log-likelihood
     ``l = -sum d² / lsigma``, which is ``2 sigma`` times ours (``-sum d² / (2 sigma²)``, with
     ``sigma = lsigma``). So the factor is ``2 sigma / (ogain N)``; 1 with
-    ``observation_gain = None`` (untempered weights).
+    ``observation_gain = None`` (untempered weights) and for plain SIR (``proposal =
+    "odometry"``): its particles are raw motion-model samples, and weights that flat could
+    not tell them apart (a simulated loop: ATE 0.88 m against 0.20 m for dead reckoning).
     """
-    if config.observation_gain is None:
+    if config.observation_gain is None or config.proposal == "odometry":
         return 1.0
     return 2.0 * config.sigma / (config.observation_gain * config.particles)
 
