@@ -282,9 +282,11 @@ def test_cells_keep_the_mean_of_their_hits():
     hits = np.array([[1.012, 0.013], [1.031, 0.041]])
     maps = TileMaps(2, 0.05, tile_size=16, hit_means=True)
     for h in hits:
-        maps.integrate(np.zeros((1, 3)), h[None], np.ones(1, bool), only=0)
+        maps.integrate(np.zeros((2, 3)), h[None], np.ones(1, bool), only=0)
     maps.resample(np.array([0, 0]))
-    maps.integrate(np.zeros((1, 3)), np.array([[0.5, 0.5]]), np.ones(1, bool), only=1)
+    maps.integrate(np.zeros((2, 3)), np.array([[0.5, 0.5]]), np.ones(1, bool), only=1)
+    with pytest.raises(ValueError, match="1 poses for 2 particles"):
+        maps.integrate(np.zeros((1, 3)), hits, np.ones(2, bool), only=1)
     for i in (0, 1):
         pts = maps.occupied_points(i, np.array([1.0, 0.0]), 0.2)
         np.testing.assert_allclose(pts, [hits.mean(axis=0)], atol=1e-5)

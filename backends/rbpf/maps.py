@@ -225,8 +225,10 @@ class TileMaps:
             Beam end points in the robot frame, m (no-returns cut to free-space rays).
         hit : ndarray of bool, shape (B,)
         only : int, optional
-            Update this particle's map alone.
+            Update this particle's map alone (``poses`` still holds all N).
         """
+        if len(poses) != self.n:
+            raise ValueError(f"{len(poses)} poses for {self.n} particles")
         # A beam reaches its range in any world direction, not just its robot-frame x or y.
         reach = np.hypot(local[:, 0], local[:, 1]).max(initial=0.0) + 2 * self.resolution
         self.cover(poses[:, :2].min(axis=0) - reach, poses[:, :2].max(axis=0) + reach)
