@@ -1,9 +1,10 @@
 # The RBPF's four particle optimisers (none, firefly, gradient descent, ant colony) at the
 # 30 particles of the gmapping comparison, and firefly at the paper's default 20, beside dead
-# reckoning, on the shared logs with 180 and 360 beams (freiburg-079, 4791 scans, is left
-# out of this sweep for its cost: 4 x 3 runs of about 4 min each on 2 cores).
+# reckoning, on five shared logs; freiburg-079 (4791 scans) is in rbpf-optimisers-fr079.yaml,
+# which writes to the same output folder.
 # Figures in docs/rbpf.md come from:
 #   slamkit run data/experiments/rbpf-optimisers.yaml
+#   slamkit run data/experiments/rbpf-optimisers-fr079.yaml
 #   python scripts/rbpf_table.py results/rbpf-optimisers
 name: rbpf-optimisers
 output: results/rbpf-optimisers
