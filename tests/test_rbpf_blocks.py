@@ -246,15 +246,20 @@ def _room(n=180, half=2.013):
     return np.column_stack([r * np.cos(a), r * np.sin(a)]), np.ones(n, bool)
 
 
-def test_scan_likelihood_prefers_the_true_pose():
+def _room_model() -> ScanModel:
+    """The room scan mapped three times from the origin by one particle, as a ScanModel."""
     local, hit = _room()
     maps = TileMaps(1, 0.05)
     for _ in range(3):
         maps.integrate(np.zeros((1, 3)), local, hit)
-    model = ScanModel(local, maps, sigma=0.075, kernel=1)
+    return ScanModel(local, maps, sigma=0.075, kernel=1)
+
+
+def test_scan_likelihood_prefers_the_true_pose():
+    model = _room_model()
     cand = np.array([[0, 0, 0], [0.06, 0, 0], [0, 0.06, 0], [0, 0, 0.05]], float)
     ll, matched = model.log_likelihood(cand, np.zeros(4, int))
-    assert np.argmax(ll) == 0 and matched[0] >= 0.9 * len(local)
+    assert np.argmax(ll) == 0 and matched[0] >= 0.9 * len(model)
     pose, _, _ = model.hill_climb(np.array([[0.04, -0.03, 0.03]]), 0.05, 0.05, 5)
     np.testing.assert_allclose(pose[0], 0.0, atol=0.02)
     assert model.overlap(np.zeros(3), 0, 10) < model.overlap(cand[1], 0, 10)
@@ -311,11 +316,7 @@ def test_parallel_and_serial_scores_agree():
 
 
 def test_hill_climb_prior_pulls_toward_the_centre():
-    local, hit = _room()
-    maps = TileMaps(1, 0.05)
-    for _ in range(3):
-        maps.integrate(np.zeros((1, 3)), local, hit)
-    model = ScanModel(local, maps, sigma=0.075, kernel=1)
+    model = _room_model()
     start = np.array([[0.04, -0.03, 0.03]])
     plain, ll0, _ = model.hill_climb(start, 0.05, 0.05, 5)
     weak, _, _ = model.hill_climb(start, 0.05, 0.05, 5, centres=start,
