@@ -51,10 +51,10 @@ long-corridor:
   spec: {source: simulated, world: long-corridor, seed: 1}
 
 victoria-park:
-  description: Victoria Park, Sydney; tree-trunk landmarks and odometry, no scans, no ground truth
-  origin: gtsam wheel, gtsam/Data/victoria_park.txt
+  description: Victoria Park, Sydney; tree-trunk landmarks and odometry, no scans, no ground truth; the reference is the gtsam batch solution (LM over odometry and landmark sightings), not ground truth
+  origin: gtsam wheel, gtsam/Data/victoria_park.txt; reference by toolkit.landmarks.smoother
   citation: Guivant & Nebot, Optimization of the simultaneous localization and map-building algorithm for real-time implementation, IEEE TRA 17(3), 2001
-  spec: {source: gtsam, file: victoria_park.txt}
+  spec: {source: gtsam, file: victoria_park.txt, reference: smoothed}
 w100:
   description: Manhattan-world 2D pose graph, 100 poses (TORO format with EQUIV lines)
   origin: gtsam wheel, gtsam/Data/w100.graph

@@ -24,10 +24,12 @@ def evaluate_estimate(log: Log, estimate: Estimate, config: MetricsConfig) -> di
     dict of str to float
         ``path_length_m``; the keys of :meth:`AteResult.as_dict` and :meth:`RpeResult.as_dict`
         where the log has a reference; the ``map_*`` keys of
-        :func:`evaluation.map_metrics.map_metrics` where it has scans.
+        :func:`evaluation.map_metrics.map_metrics` where it has scans; the ``landmark*`` keys
+        of :func:`evaluation.landmarks.landmark_metrics` where the estimate has landmarks.
     """
     from evaluation.align import align_trajectory
     from evaluation.ate import ate
+    from evaluation.landmarks import landmark_metrics
     from evaluation.map_metrics import map_metrics
     from evaluation.rpe import rpe
 
@@ -41,6 +43,10 @@ def evaluate_estimate(log: Log, estimate: Estimate, config: MetricsConfig) -> di
         result = rpe(log.reference, trajectory, delta=config.rpe.delta,
                      unit=config.rpe.unit, pairs_from=config.rpe.pairs_from)
         out.update(result.as_dict())
+    if estimate.landmarks is not None and config.landmarks is not None:
+        out.update(landmark_metrics(log, trajectory, estimate.landmarks,
+                                    config.landmarks.match_radius,
+                                    config.ate.align if config.ate is not None else "se2"))
     if log.scans is not None and config.map is not None:
         aligned = align_trajectory(log.reference, trajectory) if log.reference is not None else None
         out.update(map_metrics(log, trajectory, config.map, aligned))

@@ -48,6 +48,23 @@ def plot_map(grid: CountGrid, trajectories: Mapping[str, Trajectory], path: Path
     return _save(fig, path)
 
 
+def plot_landmark_map(trajectories: Mapping[str, Trajectory],
+                      landmarks: Mapping[str, np.ndarray], path: Path, title: str = "") -> Path:
+    """Trajectories as lines and landmark maps as markers, e.g. a filter's map over the
+    reference one (each ``landmarks`` value has shape (L, 2), metres)."""
+    fig, ax = plt.subplots(figsize=(8, 8))
+    for label, traj in trajectories.items():
+        ax.plot(traj.xy[:, 0], traj.xy[:, 1], lw=0.8, label=label)
+    for (label, xy), marker in zip(landmarks.items(), "o+x^sv"):
+        xy = np.asarray(xy, dtype=float).reshape(-1, 2)
+        filled = marker in "o^sv"
+        ax.scatter(xy[:, 0], xy[:, 1], s=22, marker=marker, label=label, zorder=3,
+                   facecolors="none" if filled else None, edgecolors="k" if filled else None,
+                   c=None if filled else "C3")
+    _finish(ax, title, "x [m]", "y [m]", equal=True)
+    return _save(fig, path)
+
+
 def plot_convergence(series: Mapping[str, Sequence[float]], path: Path, title: str = "",
                      ylabel: str = "fitness F (lower is better)",
                      xlabel: str = "generation") -> Path:

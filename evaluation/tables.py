@@ -126,7 +126,7 @@ def metric_keys(summary: list[SummaryRow]) -> list[str]:
 
 #: Columns of the human-readable tables unless the caller picks others.
 HEADLINE_METRICS = ("ate_rmse", "ate_rot_rmse", "rpe_trans_rmse", "rpe_rot_rmse", "map_f",
-                    "map_f1", "wall_s", "peak_rss_mb")
+                    "map_f1", "landmark_count", "landmark_rmse", "wall_s", "peak_rss_mb")
 
 
 def headline_metrics(summary: list[SummaryRow]) -> list[str]:

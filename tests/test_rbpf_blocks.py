@@ -4,7 +4,8 @@ motion models, copy-on-write maps and the scan likelihood."""
 import numpy as np
 import pytest
 
-from backends.rbpf import motion, optimisers, resampling
+from backends.rbpf import motion, optimisers
+from toolkit import resampling
 from backends.rbpf.config import RbpfConfig
 from backends.rbpf.filter import weight_gain
 from backends.rbpf.likelihood import ScanModel

@@ -76,3 +76,18 @@ def test_changed_params_make_new_rows_and_table_uses_latest(tmp_path):
     store = ResultStore(result.output, create=False)
     assert len(store.rows(latest_only=False)) == 8
     assert len(store.rows()) == 4
+
+
+def test_landmark_backend_run_folder_holds_its_landmarks(tmp_path):
+    import numpy as np
+
+    text = EXPERIMENT.replace("backends: [odometry]", "backends: [ekf]").replace(
+        "  - w100\n", "").replace("seeds: [0, 1]", "seeds: [0]")
+    exp = load_experiment(write_experiment(tmp_path, text), [])
+    result = run_experiment(exp, resolve_data_path(), show_progress=False)
+    assert result.executed == 1 and not result.failed
+    folder = next((result.output / "runs" / "sim" / "ekf").iterdir())
+    landmarks = np.loadtxt(folder / "landmarks.csv", delimiter=",", skiprows=1, ndmin=2)
+    row = json.loads((folder / "row.json").read_text())
+    assert landmarks.shape == (row["metrics"]["landmark_count"], 2) and len(landmarks) > 10
+    assert row["metrics"]["landmarks_matched"] > 10 and row["metrics"]["landmark_rmse"] < 1.0

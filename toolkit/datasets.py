@@ -11,7 +11,7 @@ import hashlib
 from dataclasses import dataclass
 from functools import lru_cache
 from pathlib import Path
-from typing import Any
+from typing import TYPE_CHECKING, Any
 
 import yaml
 
@@ -19,7 +19,10 @@ from toolkit.config.experiment import CarmenDataset, GtsamDataset, SimulatedData
 from toolkit.datapath import PROJECT_DATA
 from toolkit.errors import ConfigError, DatasetNotFoundError
 from toolkit.optional import require
-from toolkit.types import Log, PoseGraph
+from toolkit.types import Log, PoseGraph, Trajectory
+
+if TYPE_CHECKING:
+    from toolkit.landmarks.smoother import SmoothedSolution
 
 REGISTRY_FILE = PROJECT_DATA / "datasets.yaml"
 
@@ -129,7 +132,15 @@ def _load_gtsam(spec: GtsamDataset) -> Log | PoseGraph:
     if path.name.startswith("victoria_park"):
         log = read_victoria_park(path)
         log.metadata.name = spec.name
+        if spec.reference == "smoothed":
+            _attach_smoothed_reference(log, str(path))
         return log
+    if spec.reference != "none":
+        raise ConfigError(
+            f"dataset {spec.name!r}: reference: {spec.reference} needs a landmark log "
+            f"(victoria_park.txt); {spec.file!r} is not one — set the dataset's 'reference' "
+            "field to 'none'"
+        )
     if path.suffix in _POSE_GRAPH_SUFFIXES or path.name.startswith("noisyToyGraph"):
         graph = read_pose_graph(path)
         graph.name = spec.name
@@ -138,6 +149,40 @@ def _load_gtsam(spec: GtsamDataset) -> Log | PoseGraph:
         f"dataset {spec.name!r}: gtsam file {spec.file!r} has no reader yet "
         "(supported: victoria_park.txt, *.graph, *.g2o, noisyToyGraph.txt)"
     )
+
+
+#: ``metadata.extra["reference_source"]`` of a log whose reference is the batch solution.
+SMOOTHED_REFERENCE_SOURCE = "gtsam batch LM (BetweenFactorPose2 + BearingRangeFactor2D)"
+
+
+@lru_cache(maxsize=8)
+def smoothed_reference(path: str) -> SmoothedSolution:
+    """The batch gtsam solution of the Victoria Park file at ``path``, once per process.
+
+    Experiments load the same dataset for every backend and seed; the smoothing takes
+    seconds, so it is cached on the path string.
+
+    Returns
+    -------
+    SmoothedSolution
+        Shared between callers: do not modify its arrays.
+    """
+    from toolkit.io import read_victoria_park
+    from toolkit.landmarks.smoother import smooth_landmark_log
+
+    return smooth_landmark_log(read_victoria_park(path))
+
+
+def _attach_smoothed_reference(log: Log, path: str) -> None:
+    """Set ``log.reference`` to the smoothed trajectory and record the solution's provenance."""
+    solution = smoothed_reference(path)
+    log.reference = Trajectory(log.stamps.copy(), solution.trajectory.poses)
+    log.metadata.extra.update({
+        "reference_landmarks": solution.landmark_xy.tolist(),
+        "reference_landmark_ids": [int(i) for i in solution.landmark_ids],
+        "reference_seconds": float(solution.seconds),
+        "reference_source": SMOOTHED_REFERENCE_SOURCE,
+    })
 
 
 @lru_cache(maxsize=64)

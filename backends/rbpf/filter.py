@@ -27,7 +27,7 @@ from backends.rbpf import motion, optimisers
 from backends.rbpf.config import RbpfConfig
 from backends.rbpf.likelihood import ScanModel
 from backends.rbpf.maps import TileMaps
-from backends.rbpf.resampling import normalise_log_weights, selective_resample
+from toolkit.resampling import normalise_log_weights, selective_resample
 from toolkit import se2
 from toolkit.scanmatch import ScanMatchConfig, ScanMatcher
 

@@ -57,6 +57,12 @@ class GtsamDataset(_Strict):
     source: Literal["gtsam"] = "gtsam"
     name: str = Field(description="Name shown in tables.")
     file: str = Field(description="File name inside gtsam/Data.")
+    reference: Literal["none", "smoothed"] = Field(
+        "none",
+        description="Reference trajectory to attach: none, or 'smoothed', the batch gtsam "
+        "solution of odometry and landmark sightings (toolkit.landmarks.smoother); only for "
+        "landmark logs (victoria_park.txt), not pose graphs.",
+    )
 
 
 DatasetSpec = Annotated[
@@ -112,6 +118,14 @@ class MapMetric(_Strict):
     weight: float = Field(0.3, ge=0, description="w in Duckett's F = MC1 + w·MC2.")
 
 
+class LandmarkMetric(_Strict):
+    """Landmark map metrics (backends that return landmarks)."""
+
+    match_radius: float = Field(
+        1.0, gt=0, description="An estimated landmark counts as a reference landmark's only "
+        "within this distance after alignment, m.")
+
+
 class MetricsConfig(_Strict):
     """Which metrics to compute; a metric set to null is skipped."""
 
@@ -120,6 +134,9 @@ class MetricsConfig(_Strict):
     map: MapMetric | None = Field(
         default_factory=MapMetric, description="Map consistency and agreement (logs with scans)."
     )
+    landmarks: LandmarkMetric | None = Field(
+        default_factory=LandmarkMetric, description="Landmark count and, where the log knows "
+        "its landmarks (simulator, Victoria Park's smoothed map), their position error.")
 
 
 class Limits(_Strict):

@@ -32,6 +32,8 @@ from toolkit.types import Log, PoseGraph, Trajectory
 log = logging.getLogger(__name__)
 
 ROW_FILE = "row.json"
+#: Estimated landmark positions of backends that return them, CSV ``x_m,y_m``.
+LANDMARK_FILE = "landmarks.csv"
 
 
 def not_applicable_reason(backend: type[Backend], data: Log | PoseGraph) -> str | None:
@@ -106,6 +108,9 @@ def write_run_dir(spec: RunSpec, row: dict[str, Any], estimate: Estimate | None 
     if estimate is not None:
         write_tum(tmp / "trajectory.tum", estimate.trajectory)
         _write_json(tmp / "diagnostics.json", estimate.diagnostics)
+        if estimate.landmarks is not None:
+            np.savetxt(tmp / LANDMARK_FILE, np.asarray(estimate.landmarks).reshape(-1, 2),
+                       fmt="%.6f", delimiter=",", header="x_m,y_m", comments="")
     if reference is not None:
         write_tum(tmp / "reference.tum", reference)
     if trace:

@@ -1,6 +1,6 @@
 """Resampling schemes and the effective sample size, as plain functions of weights and ``rng``.
 
-Reusable by every particle filter (the RBPF here, FastSLAM later). The schemes follow Douc,
+Shared by the particle filters (the RBPF and FastSLAM). The schemes follow Douc,
 Cappé & Moulines, "Comparison of resampling schemes for particle filtering", ISPA 2005, and
 filterpy's ``monte_carlo/resampling.py`` — but every random draw comes from the explicit
 ``numpy.random.Generator``, never numpy's global state. Each returns ``N`` ancestor indices
