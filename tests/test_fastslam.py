@@ -2,6 +2,7 @@
 
 import numpy as np
 import pytest
+from pydantic import ValidationError
 
 from backends.fastslam import FastSlamBackend, FastSlamConfig
 from backends.fastslam.association import pair_observation
@@ -46,10 +47,15 @@ def test_same_seed_same_result(office):
     assert not np.array_equal(a.trajectory.poses, c.trajectory.poses)
 
 
-def test_jcbb_is_refused_with_the_field_named(office):
-    with pytest.raises(ConfigError, match="jcbb"):
-        FastSlamBackend(FastSlamConfig(association="jcbb")).run(office.head(5),
-                                                                np.random.default_rng(0))
+def test_jcbb_is_refused_with_the_field_named():
+    with pytest.raises(ValidationError, match="association"):
+        FastSlamConfig(association="jcbb")
+
+
+def test_known_association_without_ids_is_a_config_error(office):
+    with pytest.raises(ConfigError, match="association 'known'"):
+        FastSlamBackend(FastSlamConfig(association="known", landmark_source="scans")).run(
+            office.head(5), np.random.default_rng(0))
 
 
 def test_known_ids_give_every_particle_one_landmark_per_id(office):

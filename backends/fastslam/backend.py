@@ -34,8 +34,6 @@ class FastSlamBackend(OnlineBackend):
 
     def start(self, log: Log, rng: np.random.Generator) -> np.ndarray:
         cfg = self.config
-        if cfg.association == "jcbb":
-            raise ConfigError("fastslam: association 'jcbb' is EKF-only; use 'nearest' or 'known'")
         self._obs = landmark_observations(log, cfg.landmark_source, cfg.extractor)
         if cfg.association == "known" and np.any(self._obs.ids < 0):
             raise ConfigError(f"association 'known': the observations of {log.metadata.name!r} "

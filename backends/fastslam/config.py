@@ -18,6 +18,9 @@ from toolkit.landmarks.config import LandmarkFilterConfig
 class FastSlamConfig(LandmarkFilterConfig):
     """FastSLAM 1.0 / 2.0 with per-particle data association."""
 
+    association: Literal["known", "nearest"] = Field(
+        "nearest", description="'known': the observations' landmark ids; 'nearest': each "
+        "particle pairs an observation with its most likely landmark inside the χ² gate.")
     version: Literal[1, 2] = Field(
         1, description="1: sample the pose from the motion model (FastSLAM 1.0); 2: sample it "
         "from the Gaussian that also takes the step's observations in (FastSLAM 2.0, IJCAI 2003, "
