@@ -113,3 +113,52 @@ def test_invalid_yaml_names_the_line(tmp_path):
     path = _write(tmp_path, "name: t\ndatasets: [office-loop\nbackends: x\n")
     with pytest.raises(ConfigError, match=r"exp.yaml:\d+: invalid YAML"):
         load_experiment(path)
+
+
+def test_backend_defaults_apply_under_all_and_entries_override_them(tmp_path):
+    path = _write(tmp_path, """
+        name: t
+        datasets: [office-loop]
+        backends: all
+        backend_defaults:
+          ekf: {update: sparse}
+        """)
+    specs = {b.name: b for b in load_experiment(path).backends}
+    assert specs["ekf"].params["update"] == "sparse"
+    assert specs["fastslam"].params["particles"] == 100  # untouched: its own default
+    path = _write(tmp_path, """
+        name: t
+        datasets: [office-loop]
+        backends:
+          - {name: ekf, params: {update: filterpy}}
+          - {name: ekf, label: other}
+        backend_defaults:
+          ekf: {update: sparse, confirm_after: 2}
+        """)
+    first, second = load_experiment(path).backends
+    assert first.params["update"] == "filterpy" and first.params["confirm_after"] == 2
+    assert second.params["update"] == "sparse"
+
+
+def test_backend_defaults_name_an_unknown_backend(tmp_path):
+    path = _write(tmp_path, """
+        name: t
+        datasets: [office-loop]
+        backends: [odometry]
+        backend_defaults:
+          ekff: {update: sparse}
+        """)
+    with pytest.raises(ConfigError, match="backend_defaults.*ekff"):
+        load_experiment(path)
+
+
+def test_backend_defaults_with_a_bad_parameter_name_the_field(tmp_path):
+    path = _write(tmp_path, """
+        name: t
+        datasets: [office-loop]
+        backends: [ekf]
+        backend_defaults:
+          ekf: {update: dense}
+        """)
+    with pytest.raises(ConfigError, match="update"):
+        load_experiment(path)

@@ -13,6 +13,10 @@ datasets:
   - {name: freiburg-101, when_available: true}
   - {name: edmonton, when_available: true}
 backends: all
+backend_defaults:
+  # The same trajectory as filterpy's own update (docs/landmark-slam.md), at O(n²) instead of
+  # O(n³): on freiburg-079 209 s a seed instead of 1296.
+  ekf: {update: sparse}
 metrics:
   ate: {align: se2}
   rpe: {delta: 1.0, unit: m}

@@ -154,6 +154,9 @@ class Experiment(_Strict):
     seeds: list[int] = Field(default_factory=lambda: [0], min_length=1, description="Seeds.")
     datasets: list[DatasetSpec] = Field(min_length=1, description="Datasets to run on.")
     backends: list[BackendSpec] = Field(min_length=1, description="Backends to run.")
+    backend_defaults: dict[str, dict[str, Any]] = Field(
+        default_factory=dict, description="Per backend name, parameters every entry of that "
+        "backend gets under its own (also with `backends: all`).")
     metrics: MetricsConfig = Field(default_factory=MetricsConfig, description="Metrics.")
     workers: int | None = Field(
         None, ge=0, description="Worker processes (default: cores; 0 = run in this process)."

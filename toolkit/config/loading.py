@@ -48,7 +48,8 @@ def parse_experiment(raw: dict[str, Any], source: YamlSource | None = None) -> E
     if "datasets" in data:
         data["datasets"] = _datasets(data["datasets"], problems)
     if "backends" in data:
-        data["backends"] = _backends(data["backends"], problems)
+        data["backends"] = _backends(data["backends"], problems,
+                                     data.get("backend_defaults") or {})
     experiment = None
     try:
         experiment = Experiment.model_validate(data)
@@ -121,8 +122,15 @@ def _check_simulated(spec, i: int, problems: list[Problem]) -> None:
         problems.extend(problems_from(exc, SimulationConfig, ("datasets", i, "params")))
 
 
-def _backends(entries: Any, problems: list[Problem]) -> Any:
+def _backends(entries: Any, problems: list[Problem], defaults: Any = None) -> Any:
+    """Resolve the backend entries; ``defaults`` (``backend_defaults``) are each named
+    backend's parameters under the entry's own."""
     from toolkit.registry import available_backends, get_backend
+
+    defaults = defaults if isinstance(defaults, dict) else {}
+    for name in defaults:
+        if name not in available_backends():
+            problems.append(Problem(("backend_defaults", name), f"unknown backend {name!r}"))
 
     if entries == "all":  # dead reckoning first: the floor every other row is read against
         names = sorted(available_backends(), key=lambda name: (name != "odometry", name))
@@ -140,8 +148,10 @@ def _backends(entries: Any, problems: list[Problem]) -> Any:
         except SlamkitError as exc:
             problems.append(Problem(("backends", i, "name"), str(exc)))
             continue
+        params = {**(defaults.get(entry["name"]) or {}), **(entry.get("params") or {})}
+        entry = {**entry, "params": params}
         try:
-            config = cls.Config.model_validate(entry.get("params") or {})
+            config = cls.Config.model_validate(params)
         except ValidationError as exc:
             problems.extend(problems_from(exc, cls.Config, ("backends", i, "params")))
             continue
