@@ -17,9 +17,8 @@ from backends.ekf.state import LandmarkEkf
 from backends.ekf.tentative import TentativeLandmarks
 from toolkit import se2
 from toolkit.backend import Estimate, OnlineBackend
-from toolkit.errors import ConfigError
 from toolkit.landmarks import association, model
-from toolkit.landmarks.source import FieldOfView, landmark_observations, odometry_covariances
+from toolkit.landmarks.inputs import landmark_inputs
 from toolkit.registry import register_backend
 from toolkit.types import Log, Trajectory
 
@@ -32,14 +31,9 @@ class EkfBackend(OnlineBackend):
 
     def start(self, log: Log, rng: np.random.Generator) -> np.ndarray:
         cfg = self.config
-        self._obs = landmark_observations(log, cfg.landmark_source, cfg.extractor)
-        if cfg.association == "known" and np.any(self._obs.ids < 0):
-            raise ConfigError(f"association 'known': the observations of {log.metadata.name!r} "
-                              "carry no landmark ids (features from scans?); use 'nearest' or "
-                              "'jcbb'")
-        self._cov_u = odometry_covariances(log, cfg.odometry_noise, cfg.alphas,
-                                            cfg.odometry_noise_scale)
-        self._fov = FieldOfView.of(self._obs)
+        inputs = landmark_inputs(log, cfg, "ekf")
+        self._obs, self._cov_u = inputs.observations, inputs.odometry_covariance
+        self._fov = inputs.field_of_view
         self._ekf = LandmarkEkf(log.initial_pose, cfg.storage, cfg.capacity)
         self._ids = np.zeros(0, dtype=np.int64)
         self._quality, self._seen = np.zeros(0), np.zeros(0, dtype=np.int64)

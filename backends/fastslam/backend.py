@@ -19,9 +19,8 @@ from backends.fastslam.config import FastSlamConfig
 from backends.fastslam.particles import LandmarkParticles
 from toolkit import resampling, se2
 from toolkit.backend import Estimate, OnlineBackend
-from toolkit.errors import ConfigError
 from toolkit.landmarks import association, model
-from toolkit.landmarks.source import FieldOfView, landmark_observations, odometry_covariances
+from toolkit.landmarks.inputs import landmark_inputs
 from toolkit.registry import register_backend
 from toolkit.types import Log, Trajectory
 
@@ -34,14 +33,10 @@ class FastSlamBackend(OnlineBackend):
 
     def start(self, log: Log, rng: np.random.Generator) -> np.ndarray:
         cfg = self.config
-        self._obs = landmark_observations(log, cfg.landmark_source, cfg.extractor)
-        if cfg.association == "known" and np.any(self._obs.ids < 0):
-            raise ConfigError(f"association 'known': the observations of {log.metadata.name!r} "
-                              "carry no landmark ids (features from scans?); use 'nearest'")
+        inputs = landmark_inputs(log, cfg, "fastslam")
+        self._obs, self._cov_u = inputs.observations, inputs.odometry_covariance
+        self._fov = inputs.field_of_view
         self._rng = rng
-        self._cov_u = odometry_covariances(log, cfg.odometry_noise, cfg.alphas,
-                                            cfg.odometry_noise_scale)
-        self._fov = FieldOfView.of(self._obs)
         self._p = LandmarkParticles(cfg.particles, log.initial_pose)
         self._gate = association.gate(cfg.gate_probability)
         self._new_gate = association.gate(cfg.new_landmark_probability)

@@ -8,7 +8,8 @@
   laser scans, so landmark backends run on the CARMEN logs.
 * :mod:`toolkit.landmarks.source` — the observations a backend runs on (the log's, or the
   scans' features) and the odometry covariance of every step.
-* :mod:`toolkit.landmarks.config` — the config fields the landmark backends share.
+* :mod:`toolkit.landmarks.config` and :mod:`toolkit.landmarks.inputs` — the config fields the
+  landmark backends share, and what they read from a log before the first step.
 * :mod:`toolkit.landmarks.smoother` — the batch gtsam solution used as the Victoria Park
   reference.
 """
