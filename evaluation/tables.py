@@ -8,8 +8,9 @@ A *row* is one run of one backend on one dataset with one seed::
      "error": str | None}
 
 :func:`summarize` groups rows by ``(dataset, backend)`` in order of first appearance and
-reduces the ok runs of each group to a mean and a sample standard deviation (``ddof=1``) per
-metric. **With a single ok run the standard deviation is NaN** (undefined, not zero); the
+reduces the ok runs of each group to a mean and a sample standard deviation (``ddof=1``), a
+median and an interquartile range (``q75 - q25``, numpy's linear percentiles) per metric.
+**With a single ok run the standard deviation and the IQR are NaN** (undefined, not zero); the
 Markdown and LaTeX tables then show the mean alone, CSV leaves the cell empty and JSON gives
 ``null``. A metric an ok run does not report is left out of that run's mean; a NaN a run does
 report propagates. Failed and not-applicable runs are counted, never averaged.
@@ -46,9 +47,10 @@ class SummaryRow:
     reason : str or None
         The not-applicable reason if any run was not applicable, else the first failed run's
         error, else None.
-    mean, std : dict of str to float
+    mean, std, median, iqr : dict of str to float
         Per metric name (the run metrics, then ``wall_s`` and ``peak_rss_mb`` in seconds and
-        MiB): mean and sample std (``ddof=1``, NaN for one run) over the ok runs reporting it.
+        MiB): mean, sample std (``ddof=1``, NaN for one run), median and interquartile range
+        (NaN for one run) over the ok runs reporting it.
     """
 
     dataset: str
@@ -59,6 +61,12 @@ class SummaryRow:
     reason: str | None
     mean: dict[str, float] = field(default_factory=dict)
     std: dict[str, float] = field(default_factory=dict)
+    median: dict[str, float] = field(default_factory=dict)
+    iqr: dict[str, float] = field(default_factory=dict)
+
+    def stat(self, name: str) -> dict[str, float]:
+        """The per-metric figures of one statistic: ``mean``, ``std``, ``median`` or ``iqr``."""
+        return {"mean": self.mean, "std": self.std, "median": self.median, "iqr": self.iqr}[name]
 
 
 def _check_row(row: dict[str, Any]) -> None:
@@ -88,14 +96,19 @@ def _summarize_group(dataset: str, backend: str, group: list[dict[str, Any]]) ->
     keys = list(dict.fromkeys(k for r in ok for k in (r.get("metrics") or {})))
     mean: dict[str, float] = {}
     std: dict[str, float] = {}
+    median: dict[str, float] = {}
+    iqr: dict[str, float] = {}
     for key in keys + list(RESOURCE_KEYS):
         values = _values(ok, key)
         if values:
+            several = len(values) > 1
             mean[key] = float(np.mean(values))
-            std[key] = float(np.std(values, ddof=1)) if len(values) > 1 else math.nan
-    return SummaryRow(
-        dataset, backend, len(ok), len(failed), len(not_applicable), reason, mean, std
-    )
+            std[key] = float(np.std(values, ddof=1)) if several else math.nan
+            median[key] = float(np.median(values))
+            q75, q25 = np.percentile(values, [75, 25])
+            iqr[key] = float(q75 - q25) if several else math.nan
+    return SummaryRow(dataset, backend, len(ok), len(failed), len(not_applicable), reason, mean,
+                      std, median, iqr)
 
 
 def summarize(rows: Iterable[dict[str, Any]]) -> list[SummaryRow]:
@@ -142,8 +155,15 @@ def _short_reason(reason: str | None) -> str:
     return text if len(text) <= _MAX_REASON else text[: _MAX_REASON - 1] + "…"
 
 
-def _cells(row: SummaryRow, metrics: list[str], precision: int, pm: str) -> list[str]:
+#: Cell styles of the human-readable tables: ``mean ± std`` or ``median [IQR w]``.
+CELL_STATS = ("mean", "median")
+
+
+def _cells(row: SummaryRow, metrics: list[str], precision: int, pm: str,
+           stats: str = "mean") -> list[str]:
     """Metric cells of one row; a row with no ok run says why in its first cell."""
+    if stats not in CELL_STATS:
+        raise EvaluationError(f"stats must be one of {CELL_STATS}, got {stats!r}")
     if row.n_runs == 0:
         why = f"failed ({row.n_failed})" if row.n_failed else f"n/a: {_short_reason(row.reason)}"
         return ([why] + ["—"] * (len(metrics) - 1)) if metrics else []
@@ -151,6 +171,10 @@ def _cells(row: SummaryRow, metrics: list[str], precision: int, pm: str) -> list
     for key in metrics:
         if key not in row.mean:
             cells.append("—")
+            continue
+        if stats == "median":
+            text, spread = f"{row.median[key]:.{precision}f}", row.iqr[key]
+            cells.append(text if math.isnan(spread) else f"{text} [IQR {spread:.{precision}f}]")
             continue
         mean, std = row.mean[key], row.std[key]
         text = f"{mean:.{precision}f}"
@@ -165,14 +189,17 @@ def _runs_cell(row: SummaryRow) -> str:
     return str(row.n_runs)
 
 
-def _row_cells(row: SummaryRow, metrics: list[str], precision: int) -> list[str]:
-    return [row.dataset, row.backend, _runs_cell(row)] + _cells(row, metrics, precision, " ± ")
+def _row_cells(row: SummaryRow, metrics: list[str], precision: int,
+               stats: str = "mean") -> list[str]:
+    return [row.dataset, row.backend, _runs_cell(row)] + _cells(row, metrics, precision, " ± ",
+                                                                 stats)
 
 
 def to_markdown(
-    summary: list[SummaryRow], metrics: list[str] | None = None, *, precision: int = 3
+    summary: list[SummaryRow], metrics: list[str] | None = None, *, precision: int = 3,
+    stats: str = "mean",
 ) -> str:
-    """A GitHub-flavoured Markdown table, cells ``"mean ± std"``.
+    """A GitHub-flavoured Markdown table, cells ``"mean ± std"`` (or ``"median [IQR w]"``).
 
     Parameters
     ----------
@@ -181,6 +208,8 @@ def to_markdown(
         Columns to show, in order; default every metric, then ``wall_s``, ``peak_rss_mb``.
     precision : int
         Decimals of every number.
+    stats : {"mean", "median"}
+        Cell style: mean ± sample std, or median with the interquartile range.
 
     Returns
     -------
@@ -193,7 +222,7 @@ def to_markdown(
     rule = ["---"] * 2 + ["---:"] * (len(header) - 2)
     lines = ["| " + " | ".join(header) + " |", "|" + "|".join(rule) + "|"]
     for row in summary:
-        cells = _row_cells(row, metrics, precision)
+        cells = _row_cells(row, metrics, precision, stats)
         lines.append("| " + " | ".join(c.replace("|", "\\|") for c in cells) + " |")
     return "\n".join(lines) + "\n"
 
@@ -204,7 +233,8 @@ def csv_columns(summary: list[SummaryRow]) -> list[str]:
     lead = ["dataset", "backend", "n_runs", "ate_rmse_mean", "ate_rmse_std", "wall_s_mean"]
     lead += ["peak_rss_mb_mean", "n_failed", "n_not_applicable"]
     pairs = [f"{k}_{stat}" for k in others for stat in ("mean", "std")]
-    return lead + pairs + ["wall_s_std", "peak_rss_mb_std", "reason"]
+    robust = [f"{k}_{stat}" for k in metric_keys(summary) for stat in ("median", "iqr")]
+    return lead + pairs + ["wall_s_std", "peak_rss_mb_std"] + robust + ["reason"]
 
 
 def _records(summary: list[SummaryRow]) -> list[dict[str, Any]]:
@@ -218,7 +248,7 @@ def _records(summary: list[SummaryRow]) -> list[dict[str, Any]]:
                 rec[col] = getattr(row, col)
             else:
                 key, stat = col.rsplit("_", 1)
-                rec[col] = (row.mean if stat == "mean" else row.std).get(key, math.nan)
+                rec[col] = row.stat(stat).get(key, math.nan)
         records.append(rec)
     return records
 
@@ -232,9 +262,11 @@ def _csv_value(value: Any) -> Any:
 def to_csv(summary: list[SummaryRow]) -> str:
     """CSV with columns ``dataset, backend, n_runs, ate_rmse_mean, ate_rmse_std, wall_s_mean,
     peak_rss_mb_mean, n_failed, n_not_applicable``, then ``<metric>_mean, <metric>_std`` of
-    every other metric, ``wall_s_std, peak_rss_mb_std, reason``.
+    every other metric, ``wall_s_std, peak_rss_mb_std``, ``<metric>_median, <metric>_iqr`` of
+    every metric (resources included), and ``reason``.
 
-    Floats are written at full precision; missing values and single-run stds are empty.
+    Floats are written at full precision; missing values and single-run stds and IQRs are
+    empty.
     """
     columns = csv_columns(summary)
     buf = io.StringIO()
@@ -270,7 +302,8 @@ def latex_escape(text: str) -> str:
 
 
 def to_latex(
-    summary: list[SummaryRow], metrics: list[str] | None = None, *, precision: int = 3
+    summary: list[SummaryRow], metrics: list[str] | None = None, *, precision: int = 3,
+    stats: str = "mean",
 ) -> str:
     """A booktabs ``tabular`` (``\\toprule``, ``\\midrule``, ``\\bottomrule``), cells
     ``mean $\\pm$ std``; same columns and conventions as :func:`to_markdown`.
@@ -284,7 +317,7 @@ def to_latex(
         r"\midrule",
     ]
     for row in summary:
-        cells = _row_cells(row, metrics, precision)
+        cells = _row_cells(row, metrics, precision, stats)
         escaped = [latex_escape(c).replace(" ± ", r" $\pm$ ") for c in cells]
         lines.append(" & ".join(escaped) + r" \\")
     lines += [r"\bottomrule", r"\end{tabular}"]

@@ -45,6 +45,11 @@ def test_run_in_worker_processes_then_table_formats(tmp_path):
     assert r"\toprule" in latex and r"\bottomrule" in latex
     data = json.loads(slamkit("table", str(out), "--format", "json").stdout)
     assert {r["dataset"] for r in data["rows"]} == {"sim", "w100"}
+    sim_json = next(r for r in data["rows"] if r["dataset"] == "sim")
+    assert sim_json["ate_rmse_median"] == pytest.approx(sim_json["ate_rmse_mean"])  # no seed use
+    assert sim_json["ate_rmse_iqr"] == pytest.approx(0.0)
+    median = slamkit("table", str(out), "--stats", "median", "--metrics", "ate_rmse").stdout
+    assert "[IQR 0.000]" in median and "| sim | odometry | 2 |" in median
 
 
 def test_external_backend_through_entry_point_is_deterministic(tmp_path):

@@ -108,7 +108,10 @@ def test_csv_columns_and_values(rows):
     ]
     assert header[9:] == [
         "rpe_trans_rmse_mean", "rpe_trans_rmse_std", "path_length_m_mean", "path_length_m_std",
-        "wall_s_std", "peak_rss_mb_std", "reason",
+        "wall_s_std", "peak_rss_mb_std",
+        "ate_rmse_median", "ate_rmse_iqr", "rpe_trans_rmse_median", "rpe_trans_rmse_iqr",
+        "path_length_m_median", "path_length_m_iqr", "wall_s_median", "wall_s_iqr",
+        "peak_rss_mb_median", "peak_rss_mb_iqr", "reason",
     ]
     ekf, gtsam, pso, rbpf = records
     assert float(ekf["ate_rmse_mean"]) == pytest.approx(0.12)
@@ -117,6 +120,28 @@ def test_csv_columns_and_values(rows):
     assert gtsam["ate_rmse_mean"] == "" and gtsam["n_not_applicable"] == "1"
     assert pso["reason"] == "diverged\ntraceback" and pso["n_failed"] == "2"
     assert rbpf["ate_rmse_std"] == ""  # single run
+    assert float(ekf["ate_rmse_median"]) == pytest.approx(0.12)
+    assert float(ekf["wall_s_iqr"]) == pytest.approx(1.0)  # 2, 3, 4 s: q75 3.5 - q25 2.5
+    assert rbpf["ate_rmse_median"] == "0.3" and rbpf["ate_rmse_iqr"] == ""  # single run
+
+
+def test_median_and_iqr_over_ok_runs():
+    values = [0.1, 0.5, 0.2, 0.9]
+    summary = summarize([row("d", "b", i, metrics={"ate_rmse": v}) for i, v in enumerate(values)]
+                        + [row("d", "b", 9, "failed", error="x")])
+    (only,) = summary
+    assert only.median["ate_rmse"] == pytest.approx(0.35)
+    # numpy's linear percentiles of 0.1 0.2 0.5 0.9: q25 0.175, q75 0.6
+    assert only.iqr["ate_rmse"] == pytest.approx(0.425)
+    assert only.n_failed == 1 and only.n_runs == 4
+
+
+def test_markdown_median_cells(rows):
+    text = to_markdown(summarize(rows), ["ate_rmse"], stats="median")
+    assert "| intel | ekf_slam | 3 | 0.120 [IQR 0.020] |" in text
+    assert "| intel | rbpf | 1 (1 failed) | 0.300 |" in text
+    with pytest.raises(ValueError, match="stats"):
+        to_markdown(summarize(rows), ["ate_rmse"], stats="mode")
 
 
 def test_csv_of_empty_summary_has_the_header():

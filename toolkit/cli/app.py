@@ -80,13 +80,17 @@ def table(
     metrics: Optional[str] = typer.Option(
         None, "--metrics", help="Comma-separated columns for md/latex, or 'all' (default: "
         "ATE, RPE, wall time, peak memory). CSV and JSON always hold every metric."),
+    stats: str = typer.Option(
+        "mean", "--stats", help="md/latex cells: 'mean' (mean ± std) or 'median' (median "
+        "[IQR]). CSV and JSON always hold mean, std, median and IQR."),
 ) -> None:
-    """Print the comparison table of a results folder: mean ± std over seeds."""
-    _print_table(results, fmt, experiment, metrics)
+    """Print the comparison table of a results folder: mean ± std (or median and IQR) over
+    seeds, with the failed runs counted."""
+    _print_table(results, fmt, experiment, metrics, stats)
 
 
 def _print_table(results: Path, fmt: Format, experiment: str | None,
-                 metrics: str | None = None) -> None:
+                 metrics: str | None = None, stats: str = "mean") -> None:
     from evaluation import tables
     from toolkit.runner.store import ResultStore
 
@@ -103,7 +107,7 @@ def _print_table(results: Path, fmt: Format, experiment: str | None,
         columns = (tables.headline_metrics(summary) if metrics is None else
                    None if metrics == "all" else [m.strip() for m in metrics.split(",")])
         render = tables.to_latex if fmt is Format.latex else tables.to_markdown
-        typer.echo(render(summary, columns).rstrip("\n"))
+        typer.echo(render(summary, columns, stats=stats).rstrip("\n"))
 
 
 @app.command()
