@@ -65,6 +65,33 @@ def plot_landmark_map(trajectories: Mapping[str, Trajectory],
     return _save(fig, path)
 
 
+def plot_critical_difference(average_ranks: Mapping[str, float], cd: float, path: Path,
+                             title: str = "") -> Path:
+    """Demšar's critical-difference diagram: backends at their average ranks (1 the best),
+    the Nemenyi CD as a bar, and thick lines joining groups whose ranks lie within one CD."""
+    names = sorted(average_ranks, key=average_ranks.get)
+    ranks = [average_ranks[n] for n in names]
+    k = len(names)
+    fig, ax = plt.subplots(figsize=(8, 1.2 + 0.35 * k))
+    ax.set_xlim(0.5, k + 0.5)
+    ax.set_ylim(-(k + 1), 2)
+    ax.axhline(0, color="k", lw=1)
+    for i, (name, rank) in enumerate(zip(names, ranks)):
+        ax.plot([rank, rank], [0, -(i + 1)], color="C0", lw=0.8)
+        ax.text(rank, -(i + 1), f" {name} ({rank:.2f})", va="center", fontsize="small")
+    ax.plot([1, 1 + cd], [1.2, 1.2], color="k", lw=2)
+    ax.text(1 + cd / 2, 1.5, f"CD = {cd:.2f}", ha="center", fontsize="small")
+    reach = -1
+    for i in range(k):
+        j = max(j for j in range(i, k) if ranks[j] - ranks[i] <= cd)
+        if j > i and j > reach:
+            ax.plot([ranks[i], ranks[j]], [0.4 + 0.15 * i, 0.4 + 0.15 * i], color="C3", lw=3)
+            reach = j
+    ax.set_yticks([])
+    _finish(ax, title, "average rank (1 = best)", "")
+    return _save(fig, path)
+
+
 def plot_convergence(series: Mapping[str, Sequence[float]], path: Path, title: str = "",
                      ylabel: str = "fitness F (lower is better)",
                      xlabel: str = "generation") -> Path:

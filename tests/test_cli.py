@@ -293,3 +293,26 @@ def test_workers_of_a_killed_sweep_stop_by_themselves(tmp_path):
         except ProcessLookupError:
             alive = False
     assert not alive, "the worker outlived its sweep"
+
+
+def test_compare_ranks_backends_and_draws_the_cd_diagram(tmp_path):
+    from toolkit.runner.store import ResultStore
+
+    store = ResultStore(tmp_path / "res")
+    for i in range(8):
+        for j, (backend, ate) in enumerate((("good", 0.1), ("fair", 0.5), ("poor", 1.0))):
+            store.record({"experiment": "e", "dataset": f"d{i}", "backend": backend, "seed": 0,
+                          "config_hash": "h", "status": "ok", "metrics": {"ate_rmse": ate + i},
+                          "started_at": f"2026-01-01T00:00:{i}{j}", "finished_at": "x",
+                          "run_dir": "r"})
+    store.close()
+    figure = tmp_path / "cd.png"
+    proc = slamkit("compare", str(tmp_path / "res"), "--figure", str(figure))
+    assert proc.returncode == 0, proc.stderr
+    assert "| good | 1.00 |" in proc.stdout and "significant at α = 0.05" in proc.stdout
+    assert figure.stat().st_size > 1000
+    data = json.loads(slamkit("compare", str(tmp_path / "res"), "--backends", "good,fair",
+                              "--format", "json").stdout)
+    assert data["test"] == "wilcoxon" and data["significant"] and data["p_value"] < 0.05
+    bad = slamkit("compare", str(tmp_path / "res"), "--backends", "good")
+    assert bad.returncode == 1 and "two or more backends" in bad.stderr

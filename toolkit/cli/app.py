@@ -111,6 +111,46 @@ def _print_table(results: Path, fmt: Format, experiment: str | None,
 
 
 @app.command()
+def compare(
+    results: Path = typer.Argument(..., help="Results folder (or its results.sqlite)."),
+    metric: str = typer.Option("ate_rmse", "--metric", help="Metric to rank by (lower is "
+                               "better)."),
+    backends: Optional[str] = typer.Option(
+        None, "--backends", help="Comma-separated backend labels (default: all with ok runs)."),
+    alpha: float = typer.Option(0.05, "--alpha", help="Significance level."),
+    experiment: Optional[str] = typer.Option(None, "--experiment", help="Only this experiment."),
+    figure: Optional[Path] = typer.Option(
+        None, "--figure", help="Write the critical-difference diagram (PNG) here."),
+    fmt: Format = typer.Option(Format.md, "--format", help=FORMAT_HELP),
+) -> None:
+    """Rank backends across logs: Wilcoxon signed-rank for two, Friedman with average ranks
+    and the Nemenyi critical difference for several (Demšar 2006)."""
+    from evaluation import plots
+    from evaluation.statistics import compare_backends
+    from toolkit.runner.store import ResultStore
+
+    store = ResultStore(results, create=False)
+    try:
+        rows = store.rows(experiment)
+    finally:
+        store.close()
+    chosen = [b.strip() for b in backends.split(",")] if backends else None
+    result = compare_backends(rows, metric, chosen, alpha)
+    if figure is not None and result.critical_difference is not None:
+        plots.plot_critical_difference(result.average_ranks, result.critical_difference, figure,
+                                       title=f"{metric}, {len(result.datasets)} datasets")
+    if fmt is Format.json:
+        typer.echo(render_mapping(result.as_dict(), fmt))
+        return
+    typer.echo("| backend | average rank |\n|---|---:|")
+    for name in sorted(result.average_ranks, key=result.average_ranks.get):
+        typer.echo(f"| {name} | {result.average_ranks[name]:.2f} |")
+    typer.echo(f"\n{result.message()}")
+    if result.dropped:
+        typer.echo(f"Left out (a backend has no ok run there): {', '.join(result.dropped)}")
+
+
+@app.command()
 def evaluate(
     reference: Path = typer.Argument(..., help="Reference trajectory (TUM)."),
     estimate: Path = typer.Argument(..., help="Estimated trajectory (TUM)."),
