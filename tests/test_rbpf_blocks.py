@@ -376,3 +376,12 @@ def test_weight_gain_is_gmappings_normalisation():
     np.testing.assert_allclose(ours, gmapping)
     assert weight_gain(RbpfConfig(observation_gain=None)) == 1.0
     assert weight_gain(RbpfConfig(proposal="odometry")) == 1.0  # plain SIR: untempered
+
+
+def test_lineage_follows_the_recorded_ancestors_back():
+    history = [np.array([[0.0, 0, 0], [1.0, 0, 0]]),
+               np.array([[2.0, 0, 0], [3.0, 0, 0]]),
+               np.array([[4.0, 0, 0], [5.0, 0, 0]])]
+    parents = [np.arange(2), np.array([1, 1]), np.array([0, 0])]  # both from 1, then from 0
+    np.testing.assert_array_equal(resampling.lineage(history, parents, 1)[:, 0], [1, 2, 5])
+    np.testing.assert_array_equal(resampling.lineage(history, parents, 0)[:, 0], [1, 2, 4])

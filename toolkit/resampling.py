@@ -5,11 +5,12 @@ Cappé & Moulines, "Comparison of resampling schemes for particle filtering", IS
 filterpy's ``monte_carlo/resampling.py`` — but every random draw comes from the explicit
 ``numpy.random.Generator``, never numpy's global state. Each returns ``N`` ancestor indices
 in ascending order; the expected number of copies of particle ``i`` is ``N w_i`` for all four.
+:func:`lineage` traces one particle's path back through the recorded ancestors.
 """
 
 from __future__ import annotations
 
-from collections.abc import Callable
+from collections.abc import Callable, Sequence
 
 import numpy as np
 
@@ -141,3 +142,29 @@ def selective_resample(weights: np.ndarray, rng: np.random.Generator, threshold:
     if n_eff < threshold * len(weights):
         return SCHEMES[scheme](weights, rng), n_eff
     return None, n_eff
+
+
+def lineage(history: Sequence[np.ndarray], parents: Sequence[np.ndarray],
+            particle: int) -> np.ndarray:
+    """Poses of ``particle`` and its ancestors at every recorded step.
+
+    Parameters
+    ----------
+    history : sequence of ndarray, each shape (N, 3)
+        The particles' poses at the end of each step (after its resampling).
+    parents : sequence of ndarray of int, each shape (N,)
+        ``parents[t][i]``: the particle of step ``t - 1`` that particle ``i`` of step ``t``
+        descends from (``arange(N)`` where step ``t`` did not resample).
+    particle : int
+        Index at the last step, e.g. the best particle.
+
+    Returns
+    -------
+    ndarray, shape (T, 3)
+    """
+    out = np.empty((len(history), 3))
+    i = particle
+    for t in range(len(history) - 1, -1, -1):
+        out[t] = history[t][i]
+        i = int(parents[t][i])
+    return out

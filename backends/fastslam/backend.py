@@ -143,11 +143,7 @@ class FastSlamBackend(OnlineBackend):
     def finish(self, log: Log, trajectory: Trajectory) -> Estimate:
         p = self._p
         best = int(np.argmax(p.log_w))
-        path = np.empty((len(log), 3))
-        lineage = best
-        for k in range(len(log) - 1, -1, -1):
-            path[k] = self._history[k][lineage]
-            lineage = int(self._ancestors[k][lineage])
+        path = resampling.lineage(self._history, self._ancestors, best)
         s = self._stats
         diagnostics = {
             "n_eff": [round(x, 2) for x in s["n_eff"]],

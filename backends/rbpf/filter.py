@@ -27,6 +27,7 @@ from backends.rbpf import motion, optimisers
 from backends.rbpf.config import RbpfConfig
 from backends.rbpf.likelihood import ScanModel
 from backends.rbpf.maps import TileMaps
+from toolkit.resampling import lineage as trace_lineage
 from toolkit.resampling import normalise_log_weights, selective_resample
 from toolkit import se2
 from toolkit.scanmatch import ScanMatchConfig, ScanMatcher
@@ -336,9 +337,4 @@ class ParticleFilter:
 
     def lineage(self, particle: int) -> np.ndarray:
         """Poses of ``particle``'s ancestors at every processed step, shape (P, 3)."""
-        out = np.empty((len(self.history), 3))
-        i = particle
-        for t in range(len(self.history) - 1, -1, -1):
-            out[t] = self.history[t][i]
-            i = self.parents[t][i]
-        return out
+        return trace_lineage(self.history, self.parents, particle)
