@@ -30,6 +30,7 @@ from typing import Any
 import numpy as np
 
 from toolkit import se2
+from toolkit.landmarks.source import stored_odometry_covariance
 from toolkit.optional import require
 from toolkit.types import Log, Trajectory
 
@@ -148,16 +149,11 @@ def odometry_covariance(log: Log, odometry_sigmas: tuple[float, float, float]) -
 
     ``log.metadata.extra["odometry_covariance"]`` where present, else ``diag(odometry_sigmas)²``.
     """
-    n = len(log.odometry)
-    given = log.metadata.extra.get("odometry_covariance")
-    if given is None:
-        sigmas = np.asarray(odometry_sigmas, dtype=float).reshape(3)
-        return np.broadcast_to(np.diag(sigmas**2), (n, 3, 3)).copy()
-    cov = np.asarray(given, dtype=float)
-    if cov.shape != (n, 3, 3):
-        raise ValueError(
-            f"metadata.extra['odometry_covariance'] has shape {cov.shape}, expected {(n, 3, 3)}")
-    return cov
+    stored = stored_odometry_covariance(log)
+    if stored is not None:
+        return stored
+    sigmas = np.asarray(odometry_sigmas, dtype=float).reshape(3)
+    return np.broadcast_to(np.diag(sigmas**2), (len(log.odometry), 3, 3)).copy()
 
 
 def bearing_range_covariance(range_bearing_cov: np.ndarray) -> np.ndarray:

@@ -77,6 +77,26 @@ class FieldOfView:
             z[:, 1] <= self.max_bearing)
 
 
+def stored_odometry_covariance(log: Log) -> np.ndarray | None:
+    """The log's own odometry covariance, ``metadata.extra["odometry_covariance"]`` (the
+    Victoria Park reader's), shape (N - 1, 3, 3) ordered (x, y, theta); None if it has none.
+
+    Raises
+    ------
+    ValueError
+        If the stored array does not have that shape.
+    """
+    given = log.metadata.extra.get("odometry_covariance")
+    if given is None:
+        return None
+    cov = np.asarray(given, dtype=float)
+    expected = (len(log.odometry), 3, 3)
+    if cov.shape != expected:
+        raise ValueError(f"metadata.extra['odometry_covariance'] has shape {cov.shape}, "
+                         f"expected {expected}")
+    return cov
+
+
 def odometry_covariances(log: Log, mode: Literal["auto", "log", "alphas"],
                          alphas: tuple[float, float, float, float],
                          scale: float = 1.0) -> np.ndarray:
@@ -97,14 +117,16 @@ def odometry_covariances(log: Log, mode: Literal["auto", "log", "alphas"],
     ------
     ConfigError
         Naming the ``odometry_noise`` field when the log has no covariance for ``log``.
+    ValueError
+        If the log's stored covariance has the wrong shape.
     """
     from toolkit.landmarks.model import odometry_covariance
 
-    stored = log.metadata.extra.get("odometry_covariance")
+    stored = stored_odometry_covariance(log)
     if mode == "log" and stored is None:
         raise ConfigError(f"odometry_noise 'log': log {log.metadata.name!r} stores no odometry "
                           "covariance (use 'alphas' or 'auto')")
     if mode != "alphas" and stored is not None:
-        return scale * np.asarray(stored, dtype=float).reshape(-1, 3, 3)
+        return scale * stored
     modelled = np.array([odometry_covariance(u, alphas) for u in log.odometry])
     return scale * modelled.reshape(-1, 3, 3)
