@@ -115,7 +115,7 @@ def test_stacked_jacobian_matches_finite_differences_of_the_whole_state():
     ekf = LandmarkEkf(np.array([0.3, -0.2, 0.4]))
     r = np.diag([0.05**2, np.radians(1) ** 2])
     ekf.augment(np.array([[3.0, 0.2], [5.0, -0.4], [2.0, 1.0]]), np.stack([r, r, r]))
-    idx = np.array([2, 0])
+    idx = np.array([2, 0, 2])  # a landmark seen twice in one step too
     x0 = ekf.x.copy()
 
     def h(x):

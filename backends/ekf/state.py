@@ -130,20 +130,38 @@ class LandmarkEkf:
             + h_lm @ p_ll @ np.swapaxes(h_lm, 1, 2)
         return model.observe(pose, lms), hph
 
+    def touched_jacobian(self, landmark_indices: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+        """The state columns that observing these landmarks touches, and H on them.
+
+        Returns
+        -------
+        cols : ndarray of int, shape (3 + 2k,)
+            The robot's three, then each landmark's two (repeated if a landmark is).
+        h : ndarray, shape (2k, 3 + 2k)
+            Observation ``i`` has its pose block in columns 0-2 and its landmark block in
+            columns ``3 + 2i``, ``4 + 2i``.
+        """
+        idx = np.asarray(landmark_indices, dtype=np.int64)
+        h_pose, h_lm = model.observation_jacobians(self.pose, self.landmarks()[idx])
+        k = len(idx)
+        h = np.zeros((2 * k, 3 + 2 * k))
+        for i in range(k):
+            h[2 * i: 2 * i + 2, :3] = h_pose[i]
+            h[2 * i: 2 * i + 2, 3 + 2 * i: 5 + 2 * i] = h_lm[i]
+        cols = np.concatenate([np.arange(3), (3 + 2 * idx[:, None] + np.arange(2)).ravel()])
+        return cols, h
+
     def jacobian(self, landmark_indices: np.ndarray) -> np.ndarray:
         """Stacked measurement Jacobian of the given landmarks, shape (2k, filter dim)."""
-        pose, lms = self.pose, self.landmarks()[landmark_indices]
-        h_pose, h_lm = model.observation_jacobians(pose, lms)
-        H = np.zeros((2 * len(landmark_indices), self._kf.dim_x))
-        for row, (j, hp, hl) in enumerate(zip(landmark_indices, h_pose, h_lm)):
-            H[2 * row: 2 * row + 2, :3] = hp
-            H[2 * row: 2 * row + 2, 3 + 2 * j: 5 + 2 * j] = hl
+        cols, h = self.touched_jacobian(landmark_indices)
+        H = np.zeros((len(h), self._kf.dim_x))
+        np.add.at(H, (slice(None), cols), h)  # a repeated landmark's blocks add up
         return H
 
     def joint_d2(self, landmark_indices: np.ndarray, z: np.ndarray, r: np.ndarray) -> float:
         """Squared Mahalanobis distance of the stacked innovation of a joint hypothesis."""
-        H = self.jacobian(landmark_indices)[:, : self.dim]
-        s = H @ self.P @ H.T + _block_diag(r)
+        cols, h = self.touched_jacobian(landmark_indices)
+        s = h @ self.P[np.ix_(cols, cols)] @ h.T + _block_diag(r)
         nu = wrapped_residual(z.reshape(-1), model.observe(self.pose, self.landmarks()[
             landmark_indices]).reshape(-1))
         return float(nu @ np.linalg.solve(s, nu))
@@ -190,8 +208,7 @@ class LandmarkEkf:
 
     def _sparse_update(self, idx: np.ndarray, z: np.ndarray, r: np.ndarray) -> float:
         """The Kalman update through the columns that H touches (see :meth:`update`)."""
-        cols = np.concatenate([np.arange(3), (3 + 2 * idx[:, None] + np.arange(2)).ravel()])
-        h = self.jacobian(idx)[:, cols]
+        cols, h = self.touched_jacobian(idx)
         x, P = self._kf.x, self._kf.P
         d = self.dim
         pht = P[:d, cols] @ h.T
