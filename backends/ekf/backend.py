@@ -59,9 +59,12 @@ class EkfBackend(OnlineBackend):
             ids = self._obs.ids[idx]
             if self.config.association == "known":
                 pairs, new = self._pair_known(ids)
+                self._update(pairs, z, r)
             else:
-                pairs, new = self._pair_unknown(z, r)
-            self._update(pairs, z, r)
+                pairs, new, z_hat = self._pair_unknown(z, r)
+                self._update(pairs, z, r)
+                if self.config.remove_unreliable:
+                    self._remove_unreliable(pairs, z_hat)
             self._add(k, z[new], r[new], ids[new])
         self._counts.append(self._ekf.n)
 
@@ -72,8 +75,9 @@ class EkfBackend(OnlineBackend):
         first[np.unique(ids, return_index=True)[1]] = True
         return pairs, (pairs < 0) & first
 
-    def _pair_unknown(self, z: np.ndarray, r: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
-        """Pairs (landmark index or -1) and which unpaired observations are new landmarks."""
+    def _pair_unknown(self, z: np.ndarray, r: np.ndarray) -> tuple[np.ndarray, ...]:
+        """Pairs (landmark index or -1), which unpaired observations are new landmarks, and
+        every landmark's predicted observation (N, 2)."""
         z_hat, hph = self._ekf.innovation_covariances()
         nu = z[:, None, :] - z_hat[None, :, :]
         nu[..., 1] = se2.wrap_angle(nu[..., 1])
@@ -88,32 +92,33 @@ class EkfBackend(OnlineBackend):
         far = d2.min(axis=1) > self._new_gate if d2.shape[1] else np.ones(len(z), dtype=bool)
         new = (pairs < 0) & far
         self._stats["ambiguous"] += int(((pairs < 0) & ~far).sum())
-        return pairs, new
+        return pairs, new, z_hat
 
     def _update(self, pairs: np.ndarray, z: np.ndarray, r: np.ndarray) -> None:
-        """Update with the paired observations, then count sightings and misses."""
+        """Update with the paired observations."""
         paired = pairs >= 0
-        z_hat_before = model.observe(self._ekf.pose, self._ekf.landmarks())
         if paired.any():
             self._stats["nis_sum"] += self._ekf.update(pairs[paired], z[paired], r[paired],
                                                     self.config.update)
             self._stats["dof_sum"] += 2 * int(paired.sum())
             self._stats["updates"] += 1
             self._stats["paired"] += int(paired.sum())
+
+    def _remove_unreliable(self, pairs: np.ndarray, z_hat: np.ndarray) -> None:
+        """Count sightings and misses (landmarks predicted in view, ``z_hat`` from before the
+        update, but not paired) and remove the young landmarks whose quality fell below 0."""
         seen = np.zeros(self._ekf.n, dtype=bool)
-        seen[pairs[paired]] = True
+        seen[pairs[pairs >= 0]] = True
         self._seen += seen
-        self._quality += seen - self.config.miss_penalty * (
-            self._fov.contains(z_hat_before) & ~seen)
-        if self.config.remove_unreliable and self.config.association != "known":
-            drop = np.flatnonzero((self._quality < 0) & (self._seen < self.config.keep_after))
-            if len(drop):
-                self._ekf.remove(drop)
-                keep = np.ones(len(self._ids), dtype=bool)
-                keep[drop] = False
-                self._ids, self._quality, self._seen = (
-                    self._ids[keep], self._quality[keep], self._seen[keep])
-                self._stats["removed"] += len(drop)
+        self._quality += seen - self.config.miss_penalty * (self._fov.contains(z_hat) & ~seen)
+        drop = np.flatnonzero((self._quality < 0) & (self._seen < self.config.keep_after))
+        if len(drop):
+            self._ekf.remove(drop)
+            keep = np.ones(len(self._ids), dtype=bool)
+            keep[drop] = False
+            self._ids, self._quality, self._seen = (
+                self._ids[keep], self._quality[keep], self._seen[keep])
+            self._stats["removed"] += len(drop)
 
     def _add(self, k: int, z: np.ndarray, r: np.ndarray, ids: np.ndarray) -> None:
         """Add new landmarks: at once with known ids, else once the tentative list confirms."""

@@ -75,9 +75,10 @@ class FastSlamBackend(OnlineBackend):
         p = self._p
         if not len(z_all):
             return np.arange(len(p))
+        evidence = self.config.remove_unreliable and self.config.association != "known"
         seen = np.zeros(p.used.shape, dtype=bool)
-        in_view = self._fov.contains(
-            model.observe(p.poses, p.mu).reshape(-1, 2)).reshape(p.used.shape) & p.used
+        in_view = self._fov.contains(model.observe(p.poses, p.mu).reshape(-1, 2)).reshape(
+            p.used.shape) & p.used if evidence else None
         for z, r, lid in zip(z_all, r_all, ids):
             pr = self._pair(z, r, int(lid))
             if self.config.version == 1:
@@ -88,11 +89,12 @@ class FastSlamBackend(OnlineBackend):
             seen[rows, cols] = True
             p.add(np.flatnonzero(pr.new), z, r, int(lid), self.config.initial_quality)
             if seen.shape != p.used.shape:  # slots grew
-                seen = np.pad(seen, ((0, 0), (0, p.used.shape[1] - seen.shape[1])))
-                in_view = np.pad(in_view, ((0, 0), (0, p.used.shape[1] - in_view.shape[1])))
+                grown = ((0, 0), (0, p.used.shape[1] - seen.shape[1]))
+                seen = np.pad(seen, grown)
+                in_view = np.pad(in_view, grown) if evidence else None
             self._stats["paired"] += len(rows)
             self._stats["new"] += int(pr.new.sum())
-        if self.config.remove_unreliable and self.config.association != "known":
+        if evidence:
             p.quality -= self.config.miss_penalty * (in_view & ~seen)
             self._stats["removed"] += p.remove_below(0.0)
         return self._resample()
