@@ -22,7 +22,7 @@ from evaluation.align import align_trajectory, apply_similarity, estimate_alignm
 from evaluation.landmarks import reference_landmarks
 from toolkit.datapath import resolve_data_path
 from toolkit.datasets import load_dataset, registered_datasets
-from toolkit.config.experiment import DATASET_SOURCES
+from toolkit.config.experiment import dataset_spec
 from toolkit.io import read_tum
 from toolkit.runner.execute import LANDMARK_FILE, finished_runs
 
@@ -78,8 +78,7 @@ def figure(dataset: str, runs: dict, labels: list[str], out: Path) -> Path | Non
     if not picked:
         return None
     entry = registered_datasets()[dataset]
-    log = load_dataset(DATASET_SOURCES[entry.spec["source"]].model_validate(entry.spec),
-                       resolve_data_path())
+    log = load_dataset(dataset_spec(entry.spec), resolve_data_path())
     trajectories = {"reference": log.reference}
     maps = {}
     ref_marks = reference_landmarks(log)

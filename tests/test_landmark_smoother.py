@@ -12,7 +12,7 @@ from pydantic import ValidationError
 
 from evaluation.ate import ate
 from toolkit import se2
-from toolkit.config.experiment import DATASET_SOURCES, GtsamDataset
+from toolkit.config.experiment import GtsamDataset, dataset_spec
 from toolkit.datasets import SMOOTHED_REFERENCE_SOURCE, load_dataset, registered_datasets
 from toolkit.errors import ConfigError
 from toolkit.io import read_victoria_park
@@ -174,7 +174,7 @@ def test_victoria_park_smooths(victoria):
 
 def test_registered_victoria_park_has_the_smoothed_reference(victoria, tmp_path):
     entry = registered_datasets()["victoria-park"]
-    spec = DATASET_SOURCES[entry.spec["source"]].model_validate(entry.spec)
+    spec = dataset_spec(entry.spec)
     assert isinstance(spec, GtsamDataset) and spec.reference == "smoothed"
     first = load_dataset(spec, tmp_path)
     assert first.reference is not None and len(first.reference) == len(first)

@@ -8,7 +8,7 @@ from typing import Any
 
 from toolkit.backend import OnlineBackend
 from toolkit.datasets import registered_datasets
-from toolkit.config.experiment import DATASET_SOURCES, MapMetric
+from toolkit.config.experiment import MapMetric, dataset_spec
 
 
 def backend_records() -> list[dict[str, Any]]:
@@ -35,7 +35,7 @@ def dataset_records(data_path: Path) -> list[dict[str, Any]]:
 
     records = []
     for name, entry in registered_datasets().items():
-        spec = DATASET_SOURCES[entry.spec["source"]].model_validate(entry.spec)
+        spec = dataset_spec(entry.spec)
         records.append({"name": name, "source": spec.source,
                         "available": is_available(spec, data_path),
                         "description": entry.description, "citation": entry.citation})
@@ -109,7 +109,7 @@ def plot_run(run_dir: Path, data_path: Path, out: Path | None = None) -> list[Pa
         reference = read_tum(run_dir / "reference.tum")
         shown = {"reference": reference, "estimate (aligned)": align_trajectory(reference, estimate)}
     written = [plots.plot_trajectories(shown, out / "trajectories.png", title)]
-    spec = DATASET_SOURCES[config["dataset"]["source"]].model_validate(config["dataset"])
+    spec = dataset_spec(config["dataset"])
     log = load_dataset(spec, data_path)
     if getattr(log, "scans", None) is not None:
         metric = MapMetric.model_validate((config.get("metrics") or {}).get("map") or {})

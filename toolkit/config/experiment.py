@@ -77,6 +77,12 @@ DATASET_SOURCES: dict[str, type[_Strict]] = {
 }
 
 
+def dataset_spec(mapping: dict[str, Any]) -> CarmenDataset | SimulatedDataset | GtsamDataset:
+    """Validate one resolved dataset mapping (a registered ``spec``, or a run's ``dataset``)
+    into the model its ``source`` names."""
+    return DATASET_SOURCES[mapping["source"]].model_validate(mapping)
+
+
 class BackendSpec(_Strict):
     """One backend with its (already validated and resolved) parameters."""
 
