@@ -13,12 +13,13 @@ Levenberg–Marquardt, in the order of gtsam's ``python/gtsam/examples/PlanarSLA
 prior → between factors → landmark factors → initial values → optimizer parameters →
 optimize. :func:`smooth_landmark_log` is the Victoria Park reference of ``data/datasets.yaml``.
 
-The initial values matter on Victoria Park: LM started from dead reckoning stops in a local
-minimum (graph error 2.55e5; Dogleg 8.68e4), while LM started from an incremental iSAM2 pass
-over the same factors (Kaess et al., "iSAM2", IJRR 31(2), 2012) reaches 3173.49 — the value
-LM also reaches from the EKF-SLAM solution. iSAM2 takes one Gauss-Newton step per update, so
-the batches must be short: 10 steps per update (5 s) reached 3266 before LM, while 50 steps did
-well on Victoria Park (2 s) but left the simulated office loop at 2.1e6. ``initialisation`` picks.
+The initial values matter on Victoria Park (``scripts/landmark_checks.py``): LM started from
+dead reckoning stops in a local minimum (graph error 2.55e5), while LM started from an
+incremental iSAM2 pass over the same factors (Kaess et al., "iSAM2", IJRR 31(2), 2012)
+reaches 3173.49 — the value LM also reached from the EKF-SLAM solution in a one-off run.
+iSAM2 takes one Gauss-Newton step per update, so the batches must be short: 10 steps per
+update reach 3266 before LM, while 50 steps (one-off runs) did well on Victoria Park but left
+the simulated office loop at 2.1e6. ``initialisation`` picks.
 """
 
 from __future__ import annotations
