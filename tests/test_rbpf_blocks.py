@@ -330,6 +330,99 @@ def test_hill_climb_prior_pulls_toward_the_centre():
     np.testing.assert_allclose(ll, model.log_likelihood(strong, np.zeros(1, int))[0])
 
 
+def _optimize(model: ScanModel, start: np.ndarray, step_xy: float, step_theta: float,
+              refinements: int) -> np.ndarray:
+    """gmapping's ScanMatcher::optimize, transcribed: poll the six moves of the current step,
+    take the best that improves (ties: the first from the last successful move), else halve
+    the steps; stop after ``refinements`` halvings without improvement."""
+    null = model.climb_null_d2(model.kernel)
+
+    def cost(pose):
+        ll, _, score = model.scores(pose[None], np.zeros(1, int), null)
+        return -score[0] if model.score_mode == 1 else -ll[0] / model.inv_2s2
+
+    moves = np.array([[1, 0, 0], [-1, 0, 0], [0, 1, 0], [0, -1, 0], [0, 0, 1], [0, 0, -1]], float)
+    pose, best, sxy, st, done, last = start.copy(), cost(start), step_xy, step_theta, 0, 0
+    while done <= refinements:
+        pick = None
+        for i in range(6):
+            d = (last + i) % 6
+            cand = pose + moves[d] * [sxy, sxy, st]
+            c = cost(cand)
+            if c < best:
+                pick, best, last = cand, c, d
+        if pick is None:
+            sxy, st, done = sxy / 2, st / 2, done + 1
+        else:
+            pose = pick
+    return pose
+
+
+@pytest.mark.parametrize("match_score", ["distance", "gmapping"])
+def test_hill_climb_is_gmappings_optimize(match_score):
+    local, hit = _room()
+    maps = TileMaps(1, 0.05)
+    for _ in range(3):
+        maps.integrate(np.zeros((1, 3)), local, hit)
+    model = ScanModel(local, maps, 0.075, 1, match_score=match_score, poll_best=True)
+    for start in ([0.04, -0.03, 0.03], [-0.07, 0.02, -0.04]):
+        start = np.array(start)
+        climbed, _, _ = model.hill_climb(start[None], 0.05, 0.05, 5)
+        np.testing.assert_allclose(climbed[0], _optimize(model, start, 0.05, 0.05, 5),
+                                   atol=1e-12)
+    # Polling all six moves costs 1 + 6 per round; stopping at the first improvement less.
+    first = ScanModel(local, maps, 0.075, 1, match_score=match_score, poll_best=False)
+    for m in (model, first):
+        m.match_evaluations = 0
+        m.hill_climb(np.array([[0.04, -0.03, 0.03]]), 0.05, 0.05, 5)
+    assert (model.match_evaluations - 1) % 6 == 0
+    assert first.match_evaluations < model.match_evaluations
+
+
+def test_unmatched_beams_cost_unmatched_d2():
+    local, hit = _room()
+    maps = TileMaps(1, 0.05)
+    maps.integrate(np.zeros((1, 3)), local[:90], hit[:90])  # half the room mapped
+    window = 2 * (1.5 * 0.05) ** 2
+    gmapping = ScanModel(local, maps, 0.075, 1, unmatched_d2=0.5)
+    truncated = ScanModel(local, maps, 0.075, 1, unmatched_d2=None)
+    poses = np.array([[0.0, 0.0, 0.0], [0.01, -0.02, 0.01]])
+    ll_g, matched, _ = gmapping.scores(poses, np.zeros(2, int))
+    ll_t, matched_t = truncated.log_likelihood(poses, np.zeros(2, int))
+    np.testing.assert_array_equal(matched, matched_t)
+    assert 80 <= matched[0] <= 95
+    unmatched = len(local) - matched
+    np.testing.assert_allclose(ll_g - ll_t, -(0.5 - window) * unmatched / (2 * 0.075**2))
+
+
+def test_free_check_skips_cells_behind_occupied_ones():
+    maps = TileMaps(1, 0.05, hit_means=True)
+    one = np.ones(1, bool)
+    maps.integrate(np.zeros((1, 3)), np.array([[1.012, 0.012]]), one)  # cell 20 occupied
+    maps.integrate(np.zeros((1, 3)), np.array([[0.962, 0.012]]), one)  # and cell 19 before it
+    beam = np.array([[1.012, 0.012]])
+    plain = ScanModel(beam, maps, 0.075, 1, unmatched_d2=0.5)
+    checked = ScanModel(beam, maps, 0.075, 1, unmatched_d2=0.5, free_check=True)
+    d2 = [-m.log_likelihood(np.zeros((1, 3)), np.zeros(1, int))[0][0] * 2 * 0.075**2
+          for m in (plain, checked)]
+    assert d2[0] == pytest.approx(0.0, abs=1e-6)  # its own cell
+    assert d2[1] == pytest.approx(0.05**2, rel=1e-3)  # cell 20 has an occupied cell behind it
+    # Seen from above, cell 20's cell back along the beam was never traversed: unknown is
+    # not occupied, so the cell counts.
+    from_above = ScanModel(np.array([[1.0, 0.0]]), maps, 0.075, 1, unmatched_d2=0.5,
+                           free_check=True)
+    ll, matched = from_above.log_likelihood(np.array([[1.012, 1.012, -np.pi / 2]]),
+                                            np.zeros(1, int))
+    assert matched[0] == 1 and -ll[0] * 2 * 0.075**2 == pytest.approx(0.0, abs=1e-6)
+
+
+def test_motion_prior_needs_the_distance_score():
+    from pydantic import ValidationError
+    RbpfConfig(match_prior=True, match_score="distance")
+    with pytest.raises(ValidationError, match="match_prior"):
+        RbpfConfig(match_prior=True, match_score="gmapping")
+
+
 def test_fuse_correction_keeps_what_the_scan_constrains():
     from backends.rbpf.filter import fuse_correction, odometry_covariance
     inc, alphas = np.array([1.0, 0.0, 0.0]), (0.05, 0.01, 0.02, 0.005)
@@ -363,6 +456,18 @@ def test_correlative_correction_recovers_a_large_odometry_error():
                       config.kernel)
     correction = pf.correlative_correction(model, odometry)
     np.testing.assert_allclose(correction, error, atol=0.02)
+
+
+def test_gated_seed_applies_only_gross_corrections():
+    from backends.rbpf.filter import ParticleFilter, odometry_covariance
+    pf = ParticleFilter(RbpfConfig(particles=2, seed_search="gated"), np.zeros(3),
+                        np.random.default_rng(0))
+    inc = np.array([0.5, 0.0, 0.0])
+    sigma = np.sqrt(np.diag(odometry_covariance(inc, pf.alphas)))
+    assert not pf._gross(np.array([3.0, 0.0, 0.0]) * sigma, inc)  # 9 < 16.3
+    assert pf._gross(np.array([3.0, 3.0, 0.0]) * sigma, inc)  # 18 > 16.3
+    assert pf._gross(np.array([-0.6, 0.0, 0.0]), inc)  # backing up where odometry went on
+    assert pf.gated_corrections == 2
 
 
 def test_weight_gain_is_gmappings_normalisation():

@@ -37,7 +37,8 @@ class RbpfBackend(OnlineBackend):
     (distinct ancestors after resampling, "particle degradation"), ``resampled``,
     ``overlap`` (the paper's measure, m, lower is better), ``matched_fraction`` (particles
     whose scan match was used), ``evaluations`` (likelihood evaluations of the optimiser), ``match_evaluations``
-    (of the scan matcher) and ``seconds``;
+    (of the scan matcher) and ``seconds``; ``seed_searches`` (correlative searches run) and
+    ``gated_corrections`` (of them, applied by ``seed_search: gated``);
     plus ``distinct_tiles`` / ``referenced_tiles`` of the maps at the end, and ``grid_tiles``,
     the tiles of one full grid over the mapped area (N full grids hold N times that).
     """
@@ -85,6 +86,7 @@ class RbpfBackend(OnlineBackend):
             "resampled": diag.resampled, "overlap": diag.overlap,
             "matched_fraction": diag.matched_fraction, "evaluations": diag.evaluations,
             "match_evaluations": diag.match_evaluations,
+            "seed_searches": f.seed_evaluations, "gated_corrections": f.gated_corrections,
             "seconds": diag.seconds,
             "mean_n_eff": float(np.mean(diag.n_eff)) if diag.n_eff else None,
             "distinct_tiles": f.maps.distinct_tiles(),

@@ -27,9 +27,10 @@ def load_log(name: str) -> Log:
     return shared_carmen_log(f"{name}-corrected.log.gz", "the rbpf benchmark")
 
 @register_benchmark("rbpf", "the rbpf backend on a shared CARMEN log: ms per scan and peak "
-                    "memory (params: log, particles, scans, optimiser)")
+                    "memory (params: log, particles, scans, optimiser, seed_search)")
 def bench_rbpf(log: str = "intel", particles: int = 30, scans: int | None = None,
-               optimiser: str = "firefly", seed: int = 0) -> dict[str, Any]:
+               optimiser: str = "firefly", seed: int = 0,
+               seed_search: str = "none") -> dict[str, Any]:
     """Run the filter once on (the first ``scans`` steps of) a shared CARMEN log.
 
     A 5-scan warm-up run compiles the numba kernels first, so neither time nor memory counts
@@ -46,6 +47,8 @@ def bench_rbpf(log: str = "intel", particles: int = 30, scans: int | None = None
         ``none``, ``firefly``, ``gradient-descent`` or ``ant-colony``.
     seed : int
         Seed of the run's ``numpy.random.Generator``.
+    seed_search : str
+        ``none`` (the default), ``gated`` or ``correlative`` (``RbpfConfig.seed_search``).
 
     Returns
     -------
@@ -60,7 +63,7 @@ def bench_rbpf(log: str = "intel", particles: int = 30, scans: int | None = None
     data = load_log(log)
     if scans is not None:
         data = data.head(scans)
-    config = RbpfConfig(particles=particles, optimiser=optimiser)
+    config = RbpfConfig(particles=particles, optimiser=optimiser, seed_search=seed_search)
     RbpfBackend(config).run(data.head(min(5, len(data))), np.random.default_rng(seed))
     before = rss_mb()
     reset_peak()
@@ -69,6 +72,7 @@ def bench_rbpf(log: str = "intel", particles: int = 30, scans: int | None = None
     wall = time.perf_counter() - started
     peak = peak_rss_mb()
     result = {"log": log, "scans": len(data), "particles": particles, "optimiser": optimiser,
+              "seed_search": seed_search,
               "ms_per_scan": 1000.0 * wall / len(data), "wall_s": wall, "peak_rss_mb": peak,
               "rss_before_mb": before, "mean_n_eff": estimate.diagnostics["mean_n_eff"],
               "distinct_tiles": estimate.diagnostics["distinct_tiles"],

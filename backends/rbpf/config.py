@@ -12,7 +12,7 @@ from __future__ import annotations
 
 from typing import Literal
 
-from pydantic import Field
+from pydantic import Field, model_validator
 
 from toolkit.backend import BackendConfig
 
@@ -53,19 +53,30 @@ class RbpfConfig(BackendConfig):
         20.0, gt=0, description="Beams are used (mapping and likelihood) up to this range, m; "
         "longer beams and no-returns mark free space up to it (gmapping maxUrange).")
     hit_means: bool = Field(
-        False, description="Cells keep the mean of their hit points and the likelihood (and "
+        True, description="Cells keep the mean of their hit points and the likelihood (and "
         "the correlative seed) measures to it, as gmapping's PointAccumulator / cell.mean() "
-        "does; False: to the cell centre. Off: with the correlative seed it was worse (30 "
-        "particles, seeds 0-2: aces 0.34 / 10.0 / 3.67 m against 0.48 / 0.94 / 0.81, fhw "
-        "0.48 / 0.44 against 0.32 / 0.19; docs/rbpf.md).")
+        "does; False: to the cell centre.")
     l_occ: float = Field(0.85, description="Log-odds added to a hit's end cell.")
-    l_free: float = Field(-0.4, description="Log-odds added to traversed cells.")
+    l_free: float = Field(
+        -0.1, description="Log-odds added to traversed cells. With l_occ = 0.85, a cell is "
+        "occupied (log-odds > 0) once more than 10.5 % of the beams that reach it end there: "
+        "gmapping's fullnessThreshold of 0.1 on the hit frequency (-0.4 needs 32 %).")
     l_clamp: float = Field(5.0, gt=0, description="Log-odds are clamped to [-l_clamp, l_clamp].")
     # Likelihood (gmapping's beam end point model with a local search).
     sigma: float = Field(
         0.075, gt=0, description="Std of the end point distance in the weight, m (lsigma).")
     kernel: int = Field(
         1, ge=0, le=5, description="Search half-width for the nearest occupied cell, cells.")
+    unmatched_d2: float | None = Field(
+        0.5, gt=0, description="Squared distance charged to a beam with no occupied cell in "
+        "its window, m²: gmapping's nullLikelihood of -0.5 per lsigma (likelihoodAndScore), "
+        "so a particle whose map leaves beams unexplained loses weight fast. None: the worst "
+        "in-window distance 2 ((kernel + 1/2) resolution)², a truncated field (before).")
+    free_check: bool = Field(
+        False, description="A beam's occupied cell also needs the cell one step back along "
+        "the beam not to be occupied (Grisetti et al.'s test). gmapping's code computes that "
+        "cell's offset with world2map() on a relative vector, which adds half the map's size, "
+        "so the test looks far from the beam and rarely applies; False leaves it out.")
     observation_gain: float | None = Field(
         3.0, gt=0, description="gmapping's ogain: log weights are scaled by 2 sigma / "
         "(observation_gain N) before normalisation (filter.weight_gain), which smooths them "
@@ -78,19 +89,41 @@ class RbpfConfig(BackendConfig):
         1.0, gt=0, description="Log-likelihoods are multiplied by this before weighting (a "
         "tempering; 1: none; not in the paper).")
     # Scan matching of the improved proposal (gmapping's hill climbing).
+    match_score: Literal["distance", "gmapping"] = Field(
+        "distance", description="What hill climbing maximises: 'distance', minus the sum of "
+        "d² capped at the worst in-window distance (the likelihood field of the weights, "
+        "truncated to the window); 'gmapping', its code's ScanMatcher::score, the sum over "
+        "beams with an occupied cell in their window of exp(-d² / match_sigma), nearly a count "
+        "of matched beams. 'distance' measured better (docs/rbpf.md: simulated loop 0.04 / "
+        "0.10 m against 0.11 / 0.18; aces 0.52 / 0.34 against 2.08 / 0.33).")
+    match_sigma: float = Field(
+        0.05, gt=0, description="gmapping's sigma in exp(-d² / sigma) of the match score, m².")
+    match_poll: Literal["best", "first"] = Field(
+        "best", description="Hill climbing takes the best of the six moves that improves "
+        "('best', gmapping's ScanMatcher::optimize) or the first, polling from the last "
+        "successful move ('first', before: fewer evaluations, but it slides along corridors).")
     match_start: Literal["prediction", "sample"] = Field(
-        "prediction", description="Hill climbing starts at the odometry prediction x ⊕ u or at "
-        "a motion-model sample (gmapping's code), either corrected by seed_search. With the "
-        "correlative seed, 'prediction' is best (30 particles, seed 0: freiburg-101 0.049 m, "
-        "aces 0.69 m; 'sample' 3.1 m on aces: the sample's rotation noise on turns in place "
-        "leaves the fine basin); without it 'sample' (fr101 0.054 m, prediction 0.14-0.29 m).")
-    seed_search: Literal["correlative", "none"] = Field(
-        "correlative", description="'correlative': before hill climbing, one correlative "
+        "sample", description="Hill climbing starts at a motion-model sample (gmapping's "
+        "code; the default) or at the odometry prediction x ⊕ u, either corrected by "
+        "seed_search. Session 5's climber (match_poll 'first', free-cell test) needed the "
+        "correlative seed and 'prediction' (30 particles, seed 0: aces 0.69 m against 3.1 m "
+        "for 'sample'); with gmapping's climbing, 'sample' without a seed is best "
+        "(docs/rbpf.md).")
+    seed_search: Literal["correlative", "gated", "none"] = Field(
+        "none", description="'correlative': before hill climbing, one correlative "
         "search (Olson 2009, toolkit.scanmatch) of the scan against the occupied cells of the "
         "best particle's map around its odometry prediction; every particle's hill climbing "
         "then starts from its own start composed with that correction. Robust to odometry "
         "errors far outside the hill climber's basin (aces: up to 14 deg and 0.38 m per step; "
-        "not in the paper). 'none': start at the start pose (gmapping).")
+        "not in the paper), but it moves all particles together, and where it is wrong the "
+        "whole set goes wrong (session 5: intel 0.10 / 4.52 / 0.65 m over seeds). 'none' (the "
+        "default): start at the start pose (gmapping). 'gated': run the search, but apply "
+        "its correction only where the odometry is grossly wrong, its Mahalanobis distance "
+        "under the motion model's covariance above seed_gate (not in the paper).")
+    seed_gate: float = Field(
+        16.3, gt=0, description="seed_search 'gated': squared Mahalanobis distance of the "
+        "correction above which it is applied (16.3: the 99.9 % point of chi-square with 3 "
+        "dof; not in the paper).")
     seed_window_xy: float = Field(
         0.4, ge=0, description="Correlative search half-width in x and y, m (not in the paper).")
     seed_window_theta: float = Field(
@@ -141,3 +174,10 @@ class RbpfConfig(BackendConfig):
         0.85, gt=0, description="ACO_R pheromone evaporation xi (Eq. 10; not in the paper).")
     overlap_radius: int = Field(
         10, ge=1, description="Overlap measure: distances are capped at this many cells.")
+
+    @model_validator(mode="after")
+    def _prior_needs_distance_score(self) -> "RbpfConfig":
+        if self.match_prior and self.match_score != "distance":
+            raise ValueError("match_prior: true needs match_score: distance (gmapping's score "
+                             "is not a log-likelihood, so a Gaussian prior has no scale there)")
+        return self

@@ -85,6 +85,13 @@ def scan_beams(ranges: np.ndarray, angles: np.ndarray, sensor_max: float,
     return local, hit, points
 
 
+def scan_model(points: np.ndarray, maps: TileMaps, config: RbpfConfig) -> ScanModel:
+    """The :class:`ScanModel` of one scan's likelihood hits (M, 2), with the config's model."""
+    return ScanModel(points, maps, config.sigma, config.kernel, config.unmatched_d2,
+                     config.free_check, config.match_score, config.match_sigma,
+                     config.match_poll == "best")
+
+
 def odometry_covariance(increment: np.ndarray, alphas: tuple[float, float, float, float]
                         ) -> np.ndarray:
     """Odometry error covariance (3, 3) in the predicted robot frame: ``diag(var_trans,
@@ -166,6 +173,7 @@ class ParticleFilter:
         self.parents: list[np.ndarray] = []
         self.diagnostics = Diagnostics()
         self.seed_evaluations = 0
+        self.gated_corrections = 0
 
     def first_scan(self, local: np.ndarray, hit: np.ndarray) -> None:
         """Map the first scan from the initial pose (no weighting)."""
@@ -212,6 +220,14 @@ class ParticleFilter:
         return fuse_correction(se2.between(guess, result.pose), result.covariance, guess[2],
                                increment, self.alphas)
 
+    def _gross(self, correction: np.ndarray, increment: np.ndarray) -> bool:
+        """Whether a correction (3,) of the odometry prediction is beyond ``seed_gate`` in
+        squared Mahalanobis distance under the motion model (:func:`odometry_covariance`)."""
+        covariance = odometry_covariance(increment, self.alphas)
+        gross = float(correction @ np.linalg.solve(covariance, correction)) > self.config.seed_gate
+        self.gated_corrections += gross
+        return gross
+
     def improved_proposal(self, model: ScanModel, start: np.ndarray,
                           increment: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
         """Grisetti et al.'s proposal for every particle (Eq. 16-18).
@@ -231,9 +247,10 @@ class ParticleFilter:
         gain = c.likelihood_gain
         seed = start if c.match_start == "sample" else motion.compose_parts(
             self.poses, motion.decompose(increment))
-        if c.seed_search == "correlative":
+        if c.seed_search != "none":
             correction = self.correlative_correction(model, increment)
-            if correction is not None:
+            if correction is not None and (c.seed_search == "correlative"
+                                           or self._gross(correction, increment)):
                 seed, start = se2.compose(seed, correction), se2.compose(start, correction)
         if c.coarse_kernel > 0:
             seed, _, _ = model.hill_climb(seed, 2 * c.match_step_xy, 2 * c.match_step_theta, 2,
@@ -295,7 +312,7 @@ class ParticleFilter:
         """Process the scan of log step ``k`` after the odometry ``increment`` since the last."""
         started = time.perf_counter()
         c, n = self.config, self.config.particles
-        model = ScanModel(points, self.maps, c.sigma, c.kernel)
+        model = scan_model(points, self.maps, c)
         start = self.sample_motion(increment)
         if c.proposal == "improved" and len(points):
             poses, log_inc, ok = self.improved_proposal(model, start, increment)

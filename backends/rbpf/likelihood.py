@@ -1,16 +1,24 @@
 """Scan likelihood of poses against particle maps, gmapping's hill climbing, the overlap measure.
 
 The model is gmapping's beam end point model (Grisetti et al., T-RO 2007, section V; the
-``ScanMatcher::score`` / ``likelihoodAndScore`` of its code): for the end point ``e`` of each
-hit, look in the ``(2k + 1)²`` cells around ``e``'s cell for an occupied cell (log-odds > 0)
-whose cell one step back along the beam is free (log-odds < 0), and take the squared distance
-``d²`` from ``e`` to the nearest such cell's mean hit point (gmapping's ``cell.mean()``; the
-cell centre when the maps keep no means). A beam adds ``-d² / (2 sigma²)`` to the
-log-likelihood, and ``-d_null² / (2 sigma²)`` when no cell qualifies, with
-``d_null² = 2 ((k + 1/2) resolution)²`` (the worst in-window distance): a truncated
-likelihood field, robust to unexplained beams. Every kernel scores a batch of poses, each
-against the map of its own particle, in one numba call, in parallel over the poses
-(``numba.prange``; each pose is independent, so results do not depend on the threads).
+``ScanMatcher::score`` / ``likelihoodAndScore`` of its code, ``scanmatcher.h``): for the end
+point ``e`` of each hit, look in the ``(2k + 1)²`` cells around ``e``'s cell for an occupied
+cell (log-odds > 0), and take the squared distance ``d²`` from ``e`` to the nearest such
+cell's mean hit point (gmapping's ``cell.mean()``; the cell centre when the maps keep no
+means). With ``free_check`` the cell one step back along the beam must not be occupied as
+well (see ``RbpfConfig.free_check`` for why gmapping's code rarely applies that test).
+
+- **Weights** (``likelihoodAndScore``'s ``l``): a beam adds ``-d² / (2 sigma²)`` to the
+  log-likelihood, and ``-d_null² / (2 sigma²)`` when no cell is found. gmapping charges
+  ``nullLikelihood / lsigma = -0.5 / lsigma`` there, which is ``d_null² = 0.5`` m² in these
+  units; a smaller ``d_null²`` (such as the worst in-window distance) is a truncated field.
+- **Hill climbing** (``ScanMatcher::optimize``) maximises gmapping's score ``s = sum over
+  found beams of exp(-d² / match_sigma)`` (``match_score="gmapping"``), or minimises the
+  capped sum of ``d²`` (``"distance"``).
+
+Every kernel scores a batch of poses, each against the map of its own particle, in one numba
+call, in parallel over the poses (``numba.prange``; each pose is independent, so results do
+not depend on the threads).
 """
 
 from __future__ import annotations
@@ -58,8 +66,10 @@ def _cell_point(means, use_means, t, i, j, r, c, res):
 
 @numba.njit(inline="always")
 def _beam_d2(pool, means, use_means, table, tr0, tc0, bits, mask, ex, ey, fx, fy, inv, res, k,
-             null_d2):
-    """Squared distance from end point ``(ex, ey)`` to the nearest qualifying occupied cell."""
+             null_d2, free_check):
+    """Squared distance from end point ``(ex, ey)`` to the nearest qualifying occupied cell
+    (``null_d2`` if none); with ``free_check``, the cell at ``(fx, fy)`` (one step back along
+    the beam), shifted like the candidate, must not be occupied."""
     r, c = np.int64(np.floor(ey * inv)), np.int64(np.floor(ex * inv))
     fr, fc = np.int64(np.floor(fy * inv)) - r, np.int64(np.floor(fx * inv)) - c
     best = null_d2
@@ -74,7 +84,7 @@ def _beam_d2(pool, means, use_means, table, tr0, tc0, bits, mask, ex, ey, fx, fy
             i = (r + dr) & mask
             for dc in range(-k, k + 1):
                 j = (c + dc) & mask
-                if tile[i, j] <= 0.0 or tile[i + fr, j + fc] >= 0.0:
+                if tile[i, j] <= 0.0 or (free_check and tile[i + fr, j + fc] > 0.0):
                     continue
                 cx, cy = _cell_point(means, use_means, t, i, j, r + dr, c + dc, res)
                 best = min(best, (ex - cx) ** 2 + (ey - cy) ** 2)
@@ -83,7 +93,8 @@ def _beam_d2(pool, means, use_means, table, tr0, tc0, bits, mask, ex, ey, fx, fy
         for dc in range(-k, k + 1):
             if _read(pool, table, tr0, tc0, bits, mask, r + dr, c + dc) <= 0.0:
                 continue
-            if _read(pool, table, tr0, tc0, bits, mask, r + dr + fr, c + dc + fc) >= 0.0:
+            if free_check and _read(pool, table, tr0, tc0, bits, mask, r + dr + fr,
+                                    c + dc + fc) > 0.0:
                 continue
             cx, cy = _cell_point(means, use_means, _tile(table, tr0, tc0, bits, r + dr, c + dc),
                                  (r + dr) & mask, (c + dc) & mask, r + dr, c + dc, res)
@@ -93,89 +104,113 @@ def _beam_d2(pool, means, use_means, table, tr0, tc0, bits, mask, ex, ey, fx, fy
 
 @numba.njit(inline="always")
 def _score_one(pool, means, use_means, table, tr0, tc0, bits, mask, x, y, t, bx, by, ux, uy,
-               inv, res, k, null_d2):
+               inv, res, k, null_d2, free_check, match_sigma):
+    """One pose: ``(sum of capped d², matched beams, gmapping's score sum exp(-d² /
+    match_sigma) over the matched beams)``; the score is 0 for ``match_sigma <= 0``."""
     c, s = np.cos(t), np.sin(t)
     total = 0.0
     matched = 0
+    score = 0.0
     for j in range(bx.shape[0]):
         ex, ey = x + c * bx[j] - s * by[j], y + s * bx[j] + c * by[j]
         fx = ex - res * (c * ux[j] - s * uy[j])
         fy = ey - res * (s * ux[j] + c * uy[j])
         d2 = _beam_d2(pool, means, use_means, table, tr0, tc0, bits, mask, ex, ey, fx, fy, inv,
-                      res, k, null_d2)
+                      res, k, null_d2, free_check)
         total += d2
-        matched += d2 < null_d2
-    return total, matched
+        if d2 < null_d2:
+            matched += 1
+            if match_sigma > 0.0:
+                score += np.exp(-d2 / match_sigma)
+    return total, matched, score
 
 
 @numba.njit(cache=True, parallel=True)
 def score_kernel(pool, means, use_means, tables, tr0, tc0, bits, owners, poses, bx, by, ux, uy,
-                 inv, res, k, null_d2, out_d2, out_matched):  # pragma: no cover (jit)
-    """Sum of capped squared distances of each pose ``m`` against map ``owners[m]``."""
+                 inv, res, k, null_d2, free_check, match_sigma, out_d2, out_matched,
+                 out_score):  # pragma: no cover (jit)
+    """:func:`_score_one` of each pose ``m`` against map ``owners[m]``."""
     mask = (1 << bits) - 1
     for m in numba.prange(poses.shape[0]):
-        out_d2[m], out_matched[m] = _score_one(
+        out_d2[m], out_matched[m], out_score[m] = _score_one(
             pool, means, use_means, tables[owners[m]], tr0, tc0, bits, mask, poses[m, 0],
-            poses[m, 1], poses[m, 2], bx, by, ux, uy, inv, res, k, null_d2)
+            poses[m, 1], poses[m, 2], bx, by, ux, uy, inv, res, k, null_d2, free_check,
+            match_sigma)
 
 
 @numba.njit(cache=True)
 def score_kernel_serial(pool, means, use_means, tables, tr0, tc0, bits, owners, poses, bx, by,
-                        ux, uy, inv, res, k, null_d2, out_d2,
-                        out_matched):  # pragma: no cover (jit)
+                        ux, uy, inv, res, k, null_d2, free_check, match_sigma, out_d2,
+                        out_matched, out_score):  # pragma: no cover (jit)
     """:func:`score_kernel` on one thread, for small batches."""
     mask = (1 << bits) - 1
     for m in range(poses.shape[0]):
-        out_d2[m], out_matched[m] = _score_one(
+        out_d2[m], out_matched[m], out_score[m] = _score_one(
             pool, means, use_means, tables[owners[m]], tr0, tc0, bits, mask, poses[m, 0],
-            poses[m, 1], poses[m, 2], bx, by, ux, uy, inv, res, k, null_d2)
+            poses[m, 1], poses[m, 2], bx, by, ux, uy, inv, res, k, null_d2, free_check,
+            match_sigma)
+
+
+@numba.njit(inline="always")
+def _climb_cost(total, score, score_mode):
+    """What the hill climber minimises: the capped ``sum d²`` or minus gmapping's score."""
+    return -score if score_mode == 1 else total
 
 
 @numba.njit(cache=True, parallel=True)
 def hill_climb_kernel(pool, means, use_means, tables, tr0, tc0, bits, starts, bx, by, ux, uy,
-                      inv, res, k, null_d2, step_xy, step_t, refinements, centres, prior, out,
-                      out_d2, out_matched, out_evals):  # pragma: no cover (jit)
-    """gmapping's ``ScanMatcher::optimize`` as an opportunistic compass search: from each start,
-    try the moves ±x, ±y, ±theta of the current step, beginning with the last successful one,
-    and take the first that lowers the cost; when none does, halve the steps — ``refinements``
-    times. (gmapping polls all six and takes the best; polling opportunistically reaches the
-    same kind of local optimum with fewer evaluations.) The cost is the sum of capped squared
-    distances plus the prior ``sum_a prior[a] e_a²``, ``e`` the pose minus ``centres[p]`` in
-    the frame of ``centres[p]`` (all-zero ``prior``: the scan alone); ``out_d2`` is the scan
-    part."""
+                      inv, res, k, null_d2, free_check, match_sigma, score_mode, poll_best,
+                      step_xy, step_t, refinements, centres, prior, out, out_d2, out_matched,
+                      out_evals):  # pragma: no cover (jit)
+    """gmapping's ``ScanMatcher::optimize``, a compass search: from each start, try the moves
+    ±x, ±y, ±theta of the current step and take the best that lowers the cost
+    (``poll_best``, gmapping), or the first that does, polling from the last successful move
+    (fewer evaluations, but it keeps sliding one way along a corridor); when none does,
+    halve the steps, ``refinements`` times. The cost is :func:`_climb_cost` plus the prior
+    ``sum_a prior[a] e_a²``, ``e`` the pose minus ``centres[p]`` in the frame of
+    ``centres[p]`` (all-zero ``prior``: the scan alone); ``out_d2`` is the capped ``sum d²``
+    at the result."""
     mask = (1 << bits) - 1
     for p in numba.prange(starts.shape[0]):
         table = tables[p]
         x, y, t = starts[p, 0], starts[p, 1], starts[p, 2]
         gx, gy, gt = centres[p, 0], centres[p, 1], centres[p, 2]
         gc, gs = np.cos(gt), np.sin(gt)
-        best, matched = _score_one(pool, means, use_means, table, tr0, tc0, bits, mask, x, y,
-                                   t, bx, by, ux, uy, inv, res, k, null_d2)
-        scan = best
+        scan, matched, score = _score_one(pool, means, use_means, table, tr0, tc0, bits, mask,
+                                          x, y, t, bx, by, ux, uy, inv, res, k, null_d2,
+                                          free_check, match_sigma)
         ex, ey = gc * (x - gx) + gs * (y - gy), -gs * (x - gx) + gc * (y - gy)
         et = (t - gt + np.pi) % (2 * np.pi) - np.pi
-        best += prior[0] * ex * ex + prior[1] * ey * ey + prior[2] * et * et
+        best = (_climb_cost(scan, score, score_mode)
+                + prior[0] * ex * ex + prior[1] * ey * ey + prior[2] * et * et)
         evals = 1
         sxy, st = step_xy, step_t
         done, last = 0, 0
         while done <= refinements and evals < 400:
             moved = False
+            bx_, by_, bt_, bcost, bscan, bmatched, bmove = x, y, t, best, scan, matched, last
             for i in range(6):
                 d = (last + i) % 6
                 cx = x + sxy * ((d == 0) - (d == 1))
                 cy = y + sxy * ((d == 2) - (d == 3))
                 ct = t + st * ((d == 4) - (d == 5))
-                v, mt = _score_one(pool, means, use_means, table, tr0, tc0, bits, mask, cx, cy,
-                                   ct, bx, by, ux, uy, inv, res, k, null_d2)
+                v, mt, sc = _score_one(pool, means, use_means, table, tr0, tc0, bits, mask, cx,
+                                       cy, ct, bx, by, ux, uy, inv, res, k, null_d2,
+                                       free_check, match_sigma)
                 ex = gc * (cx - gx) + gs * (cy - gy)
                 ey = -gs * (cx - gx) + gc * (cy - gy)
                 et = (ct - gt + np.pi) % (2 * np.pi) - np.pi
-                total = v + prior[0] * ex * ex + prior[1] * ey * ey + prior[2] * et * et
+                total = (_climb_cost(v, sc, score_mode)
+                         + prior[0] * ex * ex + prior[1] * ey * ey + prior[2] * et * et)
                 evals += 1
-                if total < best:
-                    x, y, t, best, scan, matched, last, moved = cx, cy, ct, total, v, mt, d, True
-                    break
-            if not moved:
+                if total < bcost:
+                    bx_, by_, bt_, bcost, bscan, bmatched, bmove = cx, cy, ct, total, v, mt, d
+                    moved = True
+                    if not poll_best:
+                        break
+            if moved:
+                x, y, t, best, scan, matched, last = bx_, by_, bt_, bcost, bscan, bmatched, bmove
+            else:
                 sxy, st = sxy / 2, st / 2
                 done += 1
         out[p, 0], out[p, 1], out[p, 2] = x, y, t
@@ -216,16 +251,35 @@ class ScanModel:
         Std of the end point distance, m.
     kernel : int
         Search half-width k, cells.
+    unmatched_d2 : float or None
+        ``d_null²`` of the weights, m²; None: the worst in-window distance
+        ``2 ((k + 1/2) resolution)²``.
+    free_check : bool
+        Also require the cell one step back along the beam not to be occupied.
+    match_score : {"distance", "gmapping"}
+        What :meth:`hill_climb` optimises (module docstring).
+    match_sigma : float
+        gmapping's score ``exp(-d² / match_sigma)``, m².
+    poll_best : bool
+        :meth:`hill_climb` takes the best improving move (gmapping), not the first.
     """
 
-    def __init__(self, points: np.ndarray, maps: TileMaps, sigma: float, kernel: int):
+    def __init__(self, points: np.ndarray, maps: TileMaps, sigma: float, kernel: int,
+                 unmatched_d2: float | None = None, free_check: bool = False,
+                 match_score: str = "distance", match_sigma: float = 0.05,
+                 poll_best: bool = False):
         self.maps, self.kernel = maps, kernel
         self.bx = np.ascontiguousarray(points[:, 0], dtype=np.float64)
         self.by = np.ascontiguousarray(points[:, 1], dtype=np.float64)
         norm = np.maximum(np.hypot(self.bx, self.by), 1e-9)
         self.ux, self.uy = self.bx / norm, self.by / norm
         res = maps.resolution
-        self.null_d2 = 2.0 * ((kernel + 0.5) * res) ** 2
+        self.null_d2 = (2.0 * ((kernel + 0.5) * res) ** 2 if unmatched_d2 is None
+                        else float(unmatched_d2))
+        self.free_check, self.match_sigma, self.poll_best = free_check, match_sigma, poll_best
+        if match_score not in ("distance", "gmapping"):
+            raise ValueError(f"match_score must be 'distance' or 'gmapping', not {match_score!r}")
+        self.score_mode = 1 if match_score == "gmapping" else 0
         self.inv_2s2 = 1.0 / (2.0 * sigma * sigma)
         self.evaluations = 0
         self.match_evaluations = 0
@@ -252,15 +306,44 @@ class ScanModel:
             ``-sum_j min(d_j², d_null²) / (2 sigma²)``.
         matched : ndarray of int, shape (M,)
         """
+        log_likelihood, matched, _ = self._evaluate(poses, owners, self.null_d2, 0.0)
+        return log_likelihood, matched
+
+    def scores(self, poses: np.ndarray, owners: np.ndarray, null_d2: float | None = None
+               ) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+        """:meth:`log_likelihood`, the matched beams and gmapping's score of each pose.
+
+        ``null_d2`` (default: the model's ``d_null²``) sets which beams count as matched.
+
+        Returns
+        -------
+        log_likelihood : ndarray, shape (M,)
+        matched : ndarray of int, shape (M,)
+        score : ndarray, shape (M,)
+            ``sum over matched beams of exp(-d² / match_sigma)`` (``ScanMatcher::score``).
+        """
+        return self._evaluate(poses, owners, self.null_d2 if null_d2 is None else null_d2,
+                              self.match_sigma)
+
+    def _evaluate(self, poses: np.ndarray, owners: np.ndarray, null_d2: float,
+                  match_sigma: float) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
         poses = np.ascontiguousarray(poses, dtype=np.float64)
         d2, matched = np.empty(len(poses)), np.empty(len(poses), np.int64)
+        score = np.empty(len(poses))
         res = self.maps.resolution
         kernel = score_kernel if len(poses) >= PARALLEL_MIN_POSES else score_kernel_serial
         kernel(*self._args(), np.ascontiguousarray(owners, dtype=np.int64), poses,
-                     self.bx, self.by, self.ux, self.uy, 1.0 / res, res, self.kernel,
-                     self.null_d2, d2, matched)
+               self.bx, self.by, self.ux, self.uy, 1.0 / res, res, self.kernel,
+               float(null_d2), self.free_check, float(match_sigma), d2, matched, score)
         self.evaluations += len(poses)
-        return -d2 * self.inv_2s2, matched
+        return -d2 * self.inv_2s2, matched, score
+
+    def climb_null_d2(self, kernel: int) -> float:
+        """``d_null²`` of :meth:`hill_climb` with search half-width ``kernel``: the worst
+        in-window distance for the distance score; for gmapping's, at least the model's, so
+        that every beam with an occupied cell in its window counts."""
+        window_d2 = 2.0 * ((kernel + 0.5) * self.maps.resolution) ** 2
+        return max(self.null_d2, window_d2) if self.score_mode == 1 else window_d2
 
     def hill_climb(self, starts: np.ndarray, step_xy: float, step_theta: float,
                    refinements: int, kernel: int | None = None,
@@ -273,7 +356,10 @@ class ScanModel:
         ``centres`` (N, 3) and ``prior_variance`` (3,) add a Gaussian prior: the climb
         maximises ``log p(z | m, x) - sum_a e_a² / (2 prior_variance[a])``, ``e`` the pose
         minus the centre in the centre's frame (the odometry prediction: the mode of
-        ``p(z | m, x) p(x | x', u)``). The returned log-likelihood is the scan's alone.
+        ``p(z | m, x) p(x | x', u)``; distance score only). The returned log-likelihood is
+        the scan's alone, as :meth:`log_likelihood` with the climb's ``d_null²``: the
+        worst in-window distance for the distance score, the model's for gmapping's (every
+        beam with an occupied cell in its window counts, as in gmapping's ``score``).
 
         Returns
         -------
@@ -286,14 +372,18 @@ class ScanModel:
         evals = np.empty(n, np.int64)
         res = self.maps.resolution
         k = self.kernel if kernel is None else kernel
-        null_d2 = 2.0 * ((k + 0.5) * res) ** 2
+        null_d2 = self.climb_null_d2(k)
         starts = np.ascontiguousarray(starts, dtype=np.float64)
         if centres is None or prior_variance is None:
             centres, weight = starts, np.zeros(3)
+        elif self.score_mode == 1:
+            raise ValueError("a motion prior needs the distance score (match_score='distance')")
         else:  # in units of the kernel's cost, sum d²: log-likelihood / inv_2s2
             weight = 0.5 / (np.asarray(prior_variance, dtype=float) * self.inv_2s2)
         hill_climb_kernel(*self._args(), starts, self.bx, self.by, self.ux, self.uy, 1.0 / res,
-                          res, k, null_d2, step_xy, step_theta, refinements,
+                          res, k, null_d2, self.free_check,
+                          self.match_sigma if self.score_mode == 1 else 0.0, self.score_mode,
+                          self.poll_best, step_xy, step_theta, refinements,
                           np.ascontiguousarray(centres, dtype=np.float64), weight, out, d2,
                           matched, evals)
         self.match_evaluations += int(evals.sum())

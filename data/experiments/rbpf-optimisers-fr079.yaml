@@ -2,6 +2,7 @@
 # five-log sweep (rbpf-optimisers.yaml) leaves out for its cost. Same output folder, so
 #   python scripts/rbpf_table.py results/rbpf-optimisers
 # prints all six logs. Firefly at the paper's 20 particles on this log is in the quickstart.
+# Session 6 ran none and firefly only (docs/rbpf.md says why).
 name: rbpf-optimisers
 output: results/rbpf-optimisers
 seeds: [0, 1, 2]
