@@ -188,7 +188,7 @@ def hill_climb_kernel(pool, means, use_means, tables, tr0, tc0, bits, starts, bx
         done, last = 0, 0
         while done <= refinements and evals < 400:
             moved = False
-            bx_, by_, bt_, bcost, bscan, bmatched, bmove = x, y, t, best, scan, matched, last
+            nx, ny, nt, ncost, nscan, nmatched, nmove = x, y, t, best, scan, matched, last
             for i in range(6):
                 d = (last + i) % 6
                 cx = x + sxy * ((d == 0) - (d == 1))
@@ -203,13 +203,13 @@ def hill_climb_kernel(pool, means, use_means, tables, tr0, tc0, bits, starts, bx
                 total = (_climb_cost(v, sc, score_mode)
                          + prior[0] * ex * ex + prior[1] * ey * ey + prior[2] * et * et)
                 evals += 1
-                if total < bcost:
-                    bx_, by_, bt_, bcost, bscan, bmatched, bmove = cx, cy, ct, total, v, mt, d
+                if total < ncost:
+                    nx, ny, nt, ncost, nscan, nmatched, nmove = cx, cy, ct, total, v, mt, d
                     moved = True
                     if not poll_best:
                         break
             if moved:
-                x, y, t, best, scan, matched, last = bx_, by_, bt_, bcost, bscan, bmatched, bmove
+                x, y, t, best, scan, matched, last = nx, ny, nt, ncost, nscan, nmatched, nmove
             else:
                 sxy, st = sxy / 2, st / 2
                 done += 1
