@@ -266,6 +266,26 @@ def test_scan_likelihood_prefers_the_true_pose():
     assert model.overlap(np.zeros(3), 0, 10) < model.overlap(cand[1], 0, 10)
 
 
+def test_overlap_is_the_capped_nearest_occupied_cell_distance():
+    model = _room_model()
+    grid = model.maps.grid(0)
+    rows, cols = np.nonzero(grid.log_odds > 0)
+    res, (x0, y0) = grid.spec.resolution, grid.spec.origin
+    centres = np.column_stack([x0 + (cols + 0.5) * res, y0 + (rows + 0.5) * res])
+    points = np.column_stack([model.bx, model.by])
+    rng = np.random.default_rng(3)
+    for pose, radius in zip(rng.normal(0, [0.2, 0.2, 0.1], (6, 3)), (1, 2, 3, 5, 10, 10)):
+        c, s = np.cos(pose[2]), np.sin(pose[2])
+        ends = points @ np.array([[c, s], [-s, c]]) + pose[:2]
+        # Brute force: every occupied cell of the (2 radius + 1)² window round the end cell.
+        cells = np.floor(ends / res).astype(int)
+        world = np.floor(centres / res).astype(int)
+        inside = np.all(np.abs(world[None] - cells[:, None]) <= radius, axis=2)
+        d2 = np.where(inside, ((ends[:, None] - centres[None]) ** 2).sum(axis=2), np.inf)
+        expected = np.sqrt(np.minimum(d2.min(axis=1), (radius * res) ** 2)).sum()
+        assert model.overlap(pose, 0, radius) == pytest.approx(expected, rel=1e-9)
+
+
 def test_occupied_points_are_the_occupied_cell_centres_in_the_box():
     local, hit = _room()
     maps = TileMaps(2, 0.05, tile_size=16, hit_means=False)
@@ -331,10 +351,11 @@ def test_hill_climb_prior_pulls_toward_the_centre():
 
 
 def _optimize(model: ScanModel, start: np.ndarray, step_xy: float, step_theta: float,
-              refinements: int) -> np.ndarray:
+              refinements: int) -> tuple[np.ndarray, int]:
     """gmapping's ScanMatcher::optimize, transcribed: poll the six moves of the current step,
     take the best that improves (ties: the first from the last successful move), else halve
-    the steps; stop after ``refinements`` halvings without improvement."""
+    the steps; stop after ``refinements`` halvings without improvement. The pose and the
+    number of moves made."""
     null = model.climb_null_d2(model.kernel)
 
     def cost(pose):
@@ -343,6 +364,7 @@ def _optimize(model: ScanModel, start: np.ndarray, step_xy: float, step_theta: f
 
     moves = np.array([[1, 0, 0], [-1, 0, 0], [0, 1, 0], [0, -1, 0], [0, 0, 1], [0, 0, -1]], float)
     pose, best, sxy, st, done, last = start.copy(), cost(start), step_xy, step_theta, 0, 0
+    made = 0
     while done <= refinements:
         pick = None
         for i in range(6):
@@ -354,8 +376,8 @@ def _optimize(model: ScanModel, start: np.ndarray, step_xy: float, step_theta: f
         if pick is None:
             sxy, st, done = sxy / 2, st / 2, done + 1
         else:
-            pose = pick
-    return pose
+            pose, made = pick, made + 1
+    return pose, made
 
 
 @pytest.mark.parametrize("match_score", ["distance", "gmapping"])
@@ -367,15 +389,18 @@ def test_hill_climb_is_gmappings_optimize(match_score):
     model = ScanModel(local, maps, 0.075, 1, match_score=match_score, poll_best=True)
     for start in ([0.04, -0.03, 0.03], [-0.07, 0.02, -0.04]):
         start = np.array(start)
+        model.match_evaluations = 0
         climbed, _, _ = model.hill_climb(start[None], 0.05, 0.05, 5)
-        np.testing.assert_allclose(climbed[0], _optimize(model, start, 0.05, 0.05, 5),
-                                   atol=1e-12)
-    # Polling all six moves costs 1 + 6 per round; stopping at the first improvement less.
+        expected, moves = _optimize(model, start, 0.05, 0.05, 5)
+        np.testing.assert_allclose(climbed[0], expected, atol=1e-12)
+        # Six moves per round, less the move back after a move (it is not scored again).
+        assert moves > 0
+        assert model.match_evaluations == 1 + 6 * (5 + 1) + 5 * moves
+    # Stopping at the first improvement costs fewer evaluations.
     first = ScanModel(local, maps, 0.075, 1, match_score=match_score, poll_best=False)
     for m in (model, first):
         m.match_evaluations = 0
         m.hill_climb(np.array([[0.04, -0.03, 0.03]]), 0.05, 0.05, 5)
-    assert (model.match_evaluations - 1) % 6 == 0
     assert first.match_evaluations < model.match_evaluations
 
 

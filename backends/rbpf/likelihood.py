@@ -26,7 +26,7 @@ from __future__ import annotations
 import numba
 import numpy as np
 
-from backends.rbpf.maps import MEAN_SCALE, TileMaps
+from backends.rbpf.maps import MEAN_UNIT, TileMaps
 
 
 #: Batches of fewer poses are scored on one thread: starting the threads costs more than
@@ -59,8 +59,8 @@ def _tile(table, tr0, tc0, bits, r, c):
 def _cell_point(means, use_means, t, i, j, r, c, res):
     """World point of cell ``(r, c)`` (slot ``t``, in-tile ``(i, j)``): its mean hit or centre."""
     if use_means:
-        return ((c + 0.5 + means[t, i, j, 0] / MEAN_SCALE) * res,
-                (r + 0.5 + means[t, i, j, 1] / MEAN_SCALE) * res)
+        return ((c + 0.5 + means[t, i, j, 0] * MEAN_UNIT) * res,
+                (r + 0.5 + means[t, i, j, 1] * MEAN_UNIT) * res)
     return (c + 0.5) * res, (r + 0.5) * res
 
 
@@ -71,7 +71,9 @@ def _beam_d2(pool, means, use_means, table, tr0, tc0, bits, mask, ex, ey, fx, fy
     (``null_d2`` if none); with ``free_check``, the cell at ``(fx, fy)`` (one step back along
     the beam), shifted like the candidate, must not be occupied."""
     r, c = np.int64(np.floor(ey * inv)), np.int64(np.floor(ex * inv))
-    fr, fc = np.int64(np.floor(fy * inv)) - r, np.int64(np.floor(fx * inv)) - c
+    fr = fc = np.int64(0)  # without the free check the window is the kernel's alone
+    if free_check:
+        fr, fc = np.int64(np.floor(fy * inv)) - r, np.int64(np.floor(fx * inv)) - c
     best = null_d2
     r_lo, r_hi = r - k + min(fr, 0), r + k + max(fr, 0)
     c_lo, c_hi = c - k + min(fc, 0), c + k + max(fc, 0)
@@ -113,8 +115,10 @@ def _score_one(pool, means, use_means, table, tr0, tc0, bits, mask, x, y, t, bx,
     score = 0.0
     for j in range(bx.shape[0]):
         ex, ey = x + c * bx[j] - s * by[j], y + s * bx[j] + c * by[j]
-        fx = ex - res * (c * ux[j] - s * uy[j])
-        fy = ey - res * (s * ux[j] + c * uy[j])
+        fx = fy = 0.0
+        if free_check:
+            fx = ex - res * (c * ux[j] - s * uy[j])
+            fy = ey - res * (s * ux[j] + c * uy[j])
         d2 = _beam_d2(pool, means, use_means, table, tr0, tc0, bits, mask, ex, ey, fx, fy, inv,
                       res, k, null_d2, free_check)
         total += d2
@@ -166,7 +170,9 @@ def hill_climb_kernel(pool, means, use_means, tables, tr0, tc0, bits, starts, bx
     ±x, ±y, ±theta of the current step and take the best that lowers the cost
     (``poll_best``, gmapping), or the first that does, polling from the last successful move
     (fewer evaluations, but it keeps sliding one way along a corridor); when none does,
-    halve the steps, ``refinements`` times. The cost is :func:`_climb_cost` plus the prior
+    halve the steps, ``refinements`` times. The move back to the pose just left is not
+    scored again (it cost more, which is why it was left), so a climb of ``m`` moves costs
+    ``1 + 6 (refinements + 1) + 5 m`` evaluations with ``poll_best``. The cost is :func:`_climb_cost` plus the prior
     ``sum_a prior[a] e_a²``, ``e`` the pose minus ``centres[p]`` in the frame of
     ``centres[p]`` (all-zero ``prior``: the scan alone); ``out_d2`` is the capped ``sum d²``
     at the result."""
@@ -185,12 +191,14 @@ def hill_climb_kernel(pool, means, use_means, tables, tr0, tc0, bits, starts, bx
                 + prior[0] * ex * ex + prior[1] * ey * ey + prior[2] * et * et)
         evals = 1
         sxy, st = step_xy, step_t
-        done, last = 0, 0
+        done, last, back = 0, 0, -1
         while done <= refinements and evals < 400:
             moved = False
             nx, ny, nt, ncost, nscan, nmatched, nmove = x, y, t, best, scan, matched, last
             for i in range(6):
                 d = (last + i) % 6
+                if d == back:  # the pose just left, at the same step: known to cost more
+                    continue
                 cx = x + sxy * ((d == 0) - (d == 1))
                 cy = y + sxy * ((d == 2) - (d == 3))
                 ct = t + st * ((d == 4) - (d == 5))
@@ -210,9 +218,11 @@ def hill_climb_kernel(pool, means, use_means, tables, tr0, tc0, bits, starts, bx
                         break
             if moved:
                 x, y, t, best, scan, matched, last = nx, ny, nt, ncost, nscan, nmatched, nmove
+                back = nmove ^ 1  # 0 <-> 1, 2 <-> 3, 4 <-> 5
             else:
                 sxy, st = sxy / 2, st / 2
                 done += 1
+                back = -1
         out[p, 0], out[p, 1], out[p, 2] = x, y, t
         out_d2[p], out_matched[p], out_evals[p] = scan, matched, evals
 
@@ -220,7 +230,12 @@ def hill_climb_kernel(pool, means, use_means, tables, tr0, tc0, bits, starts, bx
 @numba.njit(cache=True)
 def overlap_kernel(pool, table, tr0, tc0, bits, pose, bx, by, inv, res,
                    radius):  # pragma: no cover (jit)
-    """Sum over end points of the distance to the nearest occupied cell centre (capped)."""
+    """Sum over end points of the distance to the nearest occupied cell centre (capped).
+
+    The cells are searched in square rings of growing half-width ``q`` round the end point's
+    cell. A cell of ring ``q`` lies at least ``(q - 1/2) res`` from the end point, so the
+    search stops once the nearest found is that close: the result of the full
+    ``(2 radius + 1)²`` window, at a fraction of its reads."""
     mask = (1 << bits) - 1
     c, s = np.cos(pose[2]), np.sin(pose[2])
     cap2 = (radius * res) ** 2
@@ -230,11 +245,16 @@ def overlap_kernel(pool, table, tr0, tc0, bits, pose, bx, by, inv, res,
         ey = pose[1] + s * bx[j] + c * by[j]
         r, cc = np.int64(np.floor(ey * inv)), np.int64(np.floor(ex * inv))
         best = cap2
-        for dr in range(-radius, radius + 1):
-            for dc in range(-radius, radius + 1):
-                if _read(pool, table, tr0, tc0, bits, mask, r + dr, cc + dc) > 0.0:
-                    d2 = (ex - (cc + dc + 0.5) * res) ** 2 + (ey - (r + dr + 0.5) * res) ** 2
-                    best = min(best, d2)
+        for q in range(radius + 1):
+            if q > 0 and best <= ((q - 0.5) * res) ** 2:
+                break
+            for dr in range(-q, q + 1):
+                edge = dr == -q or dr == q
+                for dc in range(-q, q + 1, 1 if edge else 2 * q):
+                    if _read(pool, table, tr0, tc0, bits, mask, r + dr, cc + dc) > 0.0:
+                        d2 = ((ex - (cc + dc + 0.5) * res) ** 2
+                              + (ey - (r + dr + 0.5) * res) ** 2)
+                        best = min(best, d2)
         total += np.sqrt(best)
     return total
 

@@ -37,6 +37,8 @@ TABLE_MARGIN = 4
 MAX_HITS = 1000
 #: Mean hit offsets (in cells, within +-0.5) are stored as int16 in units of 1 / MEAN_SCALE.
 MEAN_SCALE = 60000.0
+#: One stored unit of a mean hit offset, in cells (readers multiply: cheaper than dividing).
+MEAN_UNIT = 1.0 / MEAN_SCALE
 
 
 @numba.njit(inline="always")
@@ -125,7 +127,7 @@ def integrate_kernel(pool, means, use_means, refcount, tables, tr0, tc0, bits, f
                 if use_means and end_hit:
                     cell = means[t, r & mask, cc & mask]
                     count = min(np.int64(cell[2]) + 1, MAX_HITS)
-                    mx, my = cell[0] / MEAN_SCALE, cell[1] / MEAN_SCALE
+                    mx, my = cell[0] * MEAN_UNIT, cell[1] * MEAN_UNIT
                     mx += (min(max(ex[j] - cc - 0.5, -0.5), 0.5) - mx) / count
                     my += (min(max(ey[j] - r - 0.5, -0.5), 0.5) - my) / count
                     cell[0] = np.int16(np.rint(mx * MEAN_SCALE))
@@ -324,7 +326,7 @@ def occupied_kernel(pool, means, use_means, table, tr0, tc0, bits, r_lo, r_hi, c
                         continue
                     mx = my = 0.0
                     if use_means:
-                        mx, my = means[t, i, j, 0] / MEAN_SCALE, means[t, i, j, 1] / MEAN_SCALE
+                        mx, my = means[t, i, j, 0] * MEAN_UNIT, means[t, i, j, 1] * MEAN_UNIT
                     out[k, 0], out[k, 1] = (cc + 0.5 + mx) * res, (r + 0.5 + my) * res
                     k += 1
     return out[:k]

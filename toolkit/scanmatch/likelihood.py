@@ -178,22 +178,21 @@ def _stamp_max(values, rows, cols, kernel):
 @numba.njit(cache=True)
 def _box_max(values, f):
     """Out (H + f - 1, W + f - 1): ``out[r, c] = max values[r - f + 1 .. r, c - f + 1 .. c]``
-    (cells outside ``values`` count 0), separable: rows first, then columns."""
+    (cells outside ``values`` count 0), separable: rows first, then columns; each pass takes
+    the max of ``f`` shifted copies, so the inner loops run along contiguous rows."""
     height, width = values.shape
     tmp = np.zeros((height + f - 1, width), dtype=np.float32)
-    for r in range(height + f - 1):
-        for c in range(width):
-            best = np.float32(0.0)
-            for k in range(max(0, r - f + 1), min(height, r + 1)):
-                best = max(best, values[k, c])
-            tmp[r, c] = best
+    for r in range(height):
+        for a in range(f):
+            row = tmp[r + a]
+            for c in range(width):
+                row[c] = max(row[c], values[r, c])
     out = np.zeros((height + f - 1, width + f - 1), dtype=np.float32)
     for r in range(height + f - 1):
-        for c in range(width + f - 1):
-            best = np.float32(0.0)
-            for k in range(max(0, c - f + 1), min(width, c + 1)):
-                best = max(best, tmp[r, k])
-            out[r, c] = best
+        row = out[r]
+        for a in range(f):
+            for c in range(width):
+                row[c + a] = max(row[c + a], tmp[r, c])
     return out
 
 
