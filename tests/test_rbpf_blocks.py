@@ -495,6 +495,31 @@ def test_gated_seed_applies_only_gross_corrections():
     assert pf.gated_corrections == 2
 
 
+@pytest.mark.parametrize("motion_in_weight", [True, False])
+def test_proposal_weight_with_and_without_the_motion_model(motion_in_weight):
+    from backends.rbpf.filter import _GRID, ParticleFilter
+    local, hit = _room()
+    config = RbpfConfig(particles=2, motion_in_weight=motion_in_weight)
+    pf = ParticleFilter(config, np.zeros(3), np.random.default_rng(0))
+    for _ in range(3):
+        pf.maps.integrate(pf.poses, local, hit)
+    pf.poses[1] = [-0.3, 0.0, 0.0]  # same map, but odometry from 0.3 m further back
+    model = ScanModel(local, pf.maps, config.sigma, config.kernel, config.unmatched_d2)
+    start = np.tile([0.02, -0.01, 0.01], (2, 1))  # both climbs run the same course
+    _, log_eta, ok = pf.improved_proposal(model, start, np.zeros(3))
+    assert ok.all()
+    if motion_in_weight:  # tau_j carries p(x_j | x', u): particle 1 predicted 0.3 m off
+        assert log_eta[1] < log_eta[0] - 10
+        return
+    climbed, _, _ = model.hill_climb(start[:1], config.match_step_xy, config.match_step_theta,
+                                     config.match_refinements)
+    spacing = np.array([config.sample_range_xy, config.sample_range_xy,
+                        config.sample_range_theta])
+    ll, _ = model.log_likelihood(climbed + _GRID * spacing, np.zeros(27, int))
+    expected = np.log(np.exp(ll - ll.max()).sum()) + ll.max() + np.log(np.prod(spacing))
+    np.testing.assert_allclose(log_eta, expected, rtol=1e-12)  # the scan likelihood alone
+
+
 def test_weight_gain_is_gmappings_normalisation():
     # gmapping: exp((1 / (ogain N)) (l - l_max)) with l = -sum d² / lsigma; ours is
     # -sum d² / (2 sigma²), so the factor is 2 sigma / (ogain N).

@@ -6,8 +6,10 @@ gmapping's form (Grisetti, Stachniss & Burgard, IEEE T-RO 23(1), 2007):
 * proposal ``odometry``: ``x_t ~ p(x_t | x_{t-1}, u_t)`` and ``w_t = w_{t-1} p(z_t | m, x_t)``;
 * proposal ``improved`` (section IV of Grisetti et al.): from the odometry prediction (or a
   motion-model sample, ``match_start``), hill-climb scan matching against the particle's own
-  map to ``x_hat`` — a coarse pass with a wide search kernel, then gmapping's fine one; evaluate ``K = 27`` points
-  ``x_j`` on a grid around it, ``tau_j = p(z | m, x_j) p(x_j | x_{t-1}, u)``; sample from
+  map to ``x_hat`` (with ``coarse_kernel``, a coarse pass with a wide search kernel first);
+  evaluate ``K = 27`` points ``x_j`` on a grid around it, ``tau_j = p(z | m, x_j) p(x_j |
+  x_{t-1}, u)`` (without the motion factor with ``motion_in_weight=False``, as gmapping's
+  code weights); sample from
   ``N(mu, Sigma)`` with ``mu = sum tau_j x_j / eta``, ``Sigma = sum tau_j (x_j - mu)(x_j -
   mu)^T / eta`` (Eq. 16-17), and weight by ``eta = sum_j tau_j`` (Eq. 18, times the grid cell
   volume so that a failed match falling back to the motion model is on the same scale);
@@ -268,9 +270,11 @@ class ParticleFilter:
         cand = (matched_pose[:, None, :] + offsets[None]).reshape(-1, 3)
         owners = np.repeat(np.arange(n), len(offsets))
         ll, _ = model.log_likelihood(cand, owners)
-        prev = np.repeat(self.poses, len(offsets), axis=0)
-        lm = motion.log_likelihood_odometry(cand, prev, increment, self.alphas)
-        tau = (gain * ll + lm).reshape(n, -1)
+        tau = gain * ll
+        if c.motion_in_weight:
+            prev = np.repeat(self.poses, len(offsets), axis=0)
+            tau = tau + motion.log_likelihood_odometry(cand, prev, increment, self.alphas)
+        tau = tau.reshape(n, -1)
         top = tau.max(axis=1, keepdims=True)
         w = np.exp(tau - top)
         eta = w.sum(axis=1)

@@ -171,11 +171,11 @@ def hill_climb_kernel(pool, means, use_means, tables, tr0, tc0, bits, starts, bx
     (``poll_best``, gmapping), or the first that does, polling from the last successful move
     (fewer evaluations, but it keeps sliding one way along a corridor); when none does,
     halve the steps, ``refinements`` times. The move back to the pose just left is not
-    scored again (it cost more, which is why it was left), so a climb of ``m`` moves costs
-    ``1 + 6 (refinements + 1) + 5 m`` evaluations with ``poll_best``. The cost is :func:`_climb_cost` plus the prior
-    ``sum_a prior[a] e_a²``, ``e`` the pose minus ``centres[p]`` in the frame of
-    ``centres[p]`` (all-zero ``prior``: the scan alone); ``out_d2`` is the capped ``sum d²``
-    at the result."""
+    scored again (it cost more, which is why it was left), so with ``poll_best`` a climb of
+    ``m`` moves costs ``1 + 6 (refinements + 1) + 5 m`` evaluations (at most 400). The cost
+    is :func:`_climb_cost` plus the prior ``sum_a prior[a] e_a²``, ``e`` the pose minus
+    ``centres[p]`` in the frame of ``centres[p]`` (all-zero ``prior``: the scan alone);
+    ``out_d2`` is the capped ``sum d²`` at the result."""
     mask = (1 << bits) - 1
     for p in numba.prange(starts.shape[0]):
         table = tables[p]
