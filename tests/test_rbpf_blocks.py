@@ -225,6 +225,37 @@ def test_diagonal_long_beams_stay_inside_the_tile_table():
     assert grid.log_odds[row - 1:row + 2, col - 1:col + 2].max() == np.float32(0.85)
 
 
+def test_particles_integrated_together_equal_each_integrated_alone():
+    # One call writes all particles' scans in parallel after making their tiles private;
+    # each map, its mean hit points and its tile count must be what the particle's scans
+    # alone give, whatever the particles shared before.
+    local, hit = _scan()
+    hit[::5] = False
+    rng = np.random.default_rng(4)
+    first = np.zeros((1, 3))
+    together = TileMaps(5, 0.05, tile_size=16, hit_means=True, capacity=4)
+    together.integrate(np.zeros((5, 3)), local, hit, only=0)
+    together.resample(np.zeros(5, int))  # all five share particle 0's tiles
+    steps = [rng.normal(0, [1.5, 1.5, 1.0], (5, 3)) for _ in range(3)]
+    for poses in steps:
+        together.integrate(poses, local, hit)
+    for i in range(5):
+        alone = TileMaps(1, 0.05, tile_size=16, hit_means=True)
+        alone.integrate(first, local, hit)
+        for poses in steps:
+            alone.integrate(poses[i:i + 1], local, hit)
+        mine, ref = together.grid(i), alone.grid(0)
+        (r0, c0), (h, w) = ref.spec.offset, ref.spec.shape
+        (m0, n0) = mine.spec.offset
+        np.testing.assert_array_equal(mine.log_odds[r0 - m0:r0 - m0 + h, c0 - n0:c0 - n0 + w],
+                                      ref.log_odds)
+        assert np.count_nonzero(mine.log_odds) == np.count_nonzero(ref.log_odds)
+        assert np.count_nonzero(together.tables[i] >= 0) == alone.referenced_tiles()
+        box = (np.array([-30.0, -30.0]), 30.0)
+        np.testing.assert_array_equal(together.occupied_points(i, *box),
+                                      alone.occupied_points(0, *box))
+
+
 def test_copy_on_write_leaves_other_particles_unchanged():
     local, hit = _scan()
     maps = TileMaps(4, 0.05, tile_size=32)

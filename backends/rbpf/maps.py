@@ -67,45 +67,110 @@ def _own_tile(pool, means, use_means, refcount, table, ti, tj, free, nf):
     return t, nf
 
 
-@numba.njit(cache=True)
-def integrate_kernel(pool, means, use_means, refcount, tables, tr0, tc0, bits, free, nf, start,
-                     stop, poses, lx, ly, hit, inv, recip, l_occ, l_free, lo,
-                     hi):  # pragma: no cover (jit)
-    """Trace one scan from the pose of every particle ``start .. stop - 1`` into its map.
+@numba.njit(inline="always")
+def _scan_cells(poses, p, lx, ly, inv, rows, cols, ex, ey):
+    """End cells ``rows, cols`` (B,) and end points ``ex, ey`` (cell units) of one scan from
+    particle ``p``'s pose; returns the start cell and the cell bounding box."""
+    px, py = poses[p, 0], poses[p, 1]
+    c, s = np.cos(poses[p, 2]), np.sin(poses[p, 2])
+    rs, cs = np.int64(np.floor(py * inv)), np.int64(np.floor(px * inv))
+    rmin, rmax, cmin, cmax = rs, rs, cs, cs
+    for j in range(lx.shape[0]):
+        ex[j], ey[j] = (px + c * lx[j] - s * ly[j]) * inv, (py + s * lx[j] + c * ly[j]) * inv
+        rows[j], cols[j] = np.int64(np.floor(ey[j])), np.int64(np.floor(ex[j]))
+        rmin, rmax = min(rmin, rows[j]), max(rmax, rows[j])
+        cmin, cmax = min(cmin, cols[j]), max(cmax, cols[j])
+    return rs, cs, rmin, rmax, cmin, cmax
 
-    ``poses`` (N, 3), ``lx, ly, hit`` (B,) the beam end points (robot frame) and hit flags.
-    With ``use_means`` a hit also updates the running mean of its end cell's hits.
-    ``free[:nf]`` are free pool slots. Stops before a particle whose scan could need more tiles
-    than are free. Returns ``(next particle, nf)``: ``next == stop`` when all are done.
+
+@numba.njit(inline="always")
+def _walk(rs, cs, r, c, recip):
+    """The fixed-point walk of :mod:`toolkit.grid.raycast` from cell ``(rs, cs)`` to ``(r, c)``:
+    the row and column steps (±1), whether rows are the major axis, the major-axis length
+    ``a`` and the minor-axis slope ``S`` (cell ``k`` is ``k`` major steps and ``(2**31 + k S)
+    >> 32`` minor steps from the start)."""
+    dr, dc = r - rs, c - cs
+    ar, ac = abs(dr), abs(dc)
+    a = max(ar, ac)
+    return (1 - 2 * (dr < 0), 1 - 2 * (dc < 0), ar > ac, a,
+            raycast._fixed_slope(a, min(ar, ac), recip))
+
+
+@numba.njit(cache=True)
+def own_tiles_kernel(pool, means, use_means, refcount, tables, tr0, tc0, bits, free, nf, start,
+                     stop, poses, lx, ly, inv, recip):  # pragma: no cover (jit)
+    """Make private (:func:`_own_tile`) every tile that the scan's beams from the poses of
+    particles ``start .. stop - 1`` will write, without writing: the serial half of
+    :meth:`TileMaps.integrate`.
+
+    A beam's cells are the fixed-point walk of :mod:`toolkit.grid.raycast` (major axis ``k =
+    0 .. a``, minor offset ``(2**31 + k S) >> 32``). Within a run of ``k`` whose major cell
+    stays in one tile, the minor offset moves monotonically by at most one per step, so the
+    tiles the run touches are those from its first minor cell's to its last's: exactly the
+    walk's tiles, found in ``a / T`` steps instead of ``a``. Stops before a particle whose
+    scan could need more tiles than are free; returns ``(next particle, nf)``.
     """
-    mask = (1 << bits) - 1
-    n, b = stop, lx.shape[0]
+    b = lx.shape[0]
     rows = np.empty(b, np.int64)
     cols = np.empty(b, np.int64)
-    ex = np.empty(b)  # end points in cell units
+    ex = np.empty(b)
     ey = np.empty(b)
-    for p in range(start, n):
-        px, py = poses[p, 0], poses[p, 1]
-        c, s = np.cos(poses[p, 2]), np.sin(poses[p, 2])
-        rs, cs = np.int64(np.floor(py * inv)), np.int64(np.floor(px * inv))
-        rmin, rmax, cmin, cmax = rs, rs, cs, cs
-        for j in range(b):
-            ex[j], ey[j] = (px + c * lx[j] - s * ly[j]) * inv, (py + s * lx[j] + c * ly[j]) * inv
-            rows[j], cols[j] = np.int64(np.floor(ey[j])), np.int64(np.floor(ex[j]))
-            rmin, rmax = min(rmin, rows[j]), max(rmax, rows[j])
-            cmin, cmax = min(cmin, cols[j]), max(cmax, cols[j])
+    for p in range(start, stop):
+        rs, cs, rmin, rmax, cmin, cmax = _scan_cells(poses, p, lx, ly, inv, rows, cols, ex, ey)
         need = ((rmax >> bits) - (rmin >> bits) + 1) * ((cmax >> bits) - (cmin >> bits) + 1)
         if need > nf:
             return p, nf
         table = tables[p]
+        for j in range(b):
+            sr, sc, steep, a, slope = _walk(rs, cs, rows[j], cols[j], recip)
+            v0, s_maj = (rs, sr) if steep else (cs, sc)
+            u0, s_min = (cs, sc) if steep else (rs, sr)
+            k0 = 0
+            while k0 <= a:
+                v = v0 + k0 * s_maj
+                tile_v = v >> bits
+                # last k whose major cell is still in tile tile_v
+                left = ((tile_v + 1) << bits) - 1 - v if s_maj > 0 else v - (tile_v << bits)
+                k1 = min(a, k0 + left)
+                m0 = (raycast._HALF + k0 * slope) >> 32
+                m1 = (raycast._HALF + k1 * slope) >> 32
+                t_lo, t_hi = (u0 + m0 * s_min) >> bits, (u0 + m1 * s_min) >> bits
+                if t_lo > t_hi:
+                    t_lo, t_hi = t_hi, t_lo
+                for tile_u in range(t_lo, t_hi + 1):
+                    tr, tc = (tile_v, tile_u) if steep else (tile_u, tile_v)
+                    ti, tj = tr - tr0, tc - tc0
+                    if ti < 0 or tj < 0 or ti >= table.shape[0] or tj >= table.shape[1]:
+                        raise IndexError("beam leaves the tile table (cover() too small)")
+                    _, nf = _own_tile(pool, means, use_means, refcount, table, ti, tj, free, nf)
+                k0 = k1 + 1
+            ti, tj = (rows[j] >> bits) - tr0, (cols[j] >> bits) - tc0  # the end cell, to be sure
+            _, nf = _own_tile(pool, means, use_means, refcount, table, ti, tj, free, nf)
+    return stop, nf
+
+
+@numba.njit(cache=True, parallel=True)
+def write_scan_kernel(pool, means, use_means, refcount, tables, tr0, tc0, bits, start, stop,
+                      poses, lx, ly, hit, inv, recip, l_occ, l_free, lo, hi,
+                      unowned):  # pragma: no cover (jit)
+    """Trace one scan from the pose of every particle ``start .. stop - 1`` into its map, in
+    parallel over the particles: the tiles were made private by :func:`own_tiles_kernel`, so
+    no two particles write the same tile. ``poses`` (N, 3), ``lx, ly, hit`` (B,) the beam end
+    points (robot frame) and hit flags. With ``use_means`` a hit also updates the running
+    mean of its end cell's hits. ``unowned[p]`` is set where particle ``p`` met a tile that is
+    not its own (a bug: :meth:`TileMaps.integrate` raises)."""
+    mask = (1 << bits) - 1
+    b = lx.shape[0]
+    for p in numba.prange(start, stop):
+        rows = np.empty(b, np.int64)
+        cols = np.empty(b, np.int64)
+        ex = np.empty(b)
+        ey = np.empty(b)
+        rs, cs, _, _, _, _ = _scan_cells(poses, p, lx, ly, inv, rows, cols, ex, ey)
+        table = tables[p]
         cur_i, cur_j, t = -1, -1, -1
         for j in range(b):
-            dr, dc = rows[j] - rs, cols[j] - cs
-            sr, sc = 1 - 2 * (dr < 0), 1 - 2 * (dc < 0)
-            ar, ac = abs(dr), abs(dc)
-            steep = ar > ac
-            a = max(ar, ac)
-            slope = raycast._fixed_slope(a, min(ar, ac), recip)
+            sr, sc, steep, a, slope = _walk(rs, cs, rows[j], cols[j], recip)
             acc = raycast._HALF
             for k in range(a + 1):
                 m = acc >> 32
@@ -115,11 +180,11 @@ def integrate_kernel(pool, means, use_means, refcount, tables, tr0, tc0, bits, f
                     r, cc = rows[j], cols[j]
                 ti, tj = (r >> bits) - tr0, (cc >> bits) - tc0
                 if ti != cur_i or tj != cur_j:
-                    if ti < 0 or tj < 0 or ti >= table.shape[0] or tj >= table.shape[1]:
-                        raise IndexError("beam leaves the tile table (cover() too small)")
-                    t, nf = _own_tile(pool, means, use_means, refcount, table, ti, tj, free,
-                                      nf)
+                    t = table[ti, tj]
                     cur_i, cur_j = ti, tj
+                    if t < 0 or refcount[t] != 1:
+                        unowned[p] = True
+                        break
                 end_hit = k == a and hit[j]
                 delta = l_occ if end_hit else l_free
                 v = pool[t, r & mask, cc & mask] + delta
@@ -134,7 +199,6 @@ def integrate_kernel(pool, means, use_means, refcount, tables, tr0, tc0, bits, f
                     cell[1] = np.int16(np.rint(my * MEAN_SCALE))
                     cell[2] = np.int16(count)
                 acc += slope
-    return n, nf
 
 
 class TileMaps:
@@ -237,16 +301,23 @@ class TileMaps:
         poses = np.ascontiguousarray(poses, dtype=np.float64)
         lx, ly = np.ascontiguousarray(local[:, 0]), np.ascontiguousarray(local[:, 1])
         hit = np.ascontiguousarray(hit, dtype=np.bool_)
-        start, stop = (0, self.n) if only is None else (only, only + 1)
-        while start < stop:
-            start, nf = integrate_kernel(
+        first, stop = (0, self.n) if only is None else (only, only + 1)
+        start = first
+        while start < stop:  # serial: copy-on-write of every tile the scan will write
+            start, nf = own_tiles_kernel(
                 self.pool, self.means, self.hit_means, self.refcount, self.tables,
                 self.tile_row0, self.tile_col0, self.bits, self._free, self._n_free, start,
-                stop, poses, lx, ly, hit, 1.0 / self.resolution, _RECIP, self.l_occ,
-                self.l_free, -self.l_clamp, self.l_clamp)
+                stop, poses, lx, ly, 1.0 / self.resolution, _RECIP)
             self._n_free = nf
             if start < stop:
                 self._grow_pool(self.tables[0].size)
+        unowned = np.zeros(self.n, np.bool_)
+        write_scan_kernel(self.pool, self.means, self.hit_means, self.refcount, self.tables,
+                          self.tile_row0, self.tile_col0, self.bits, first, stop, poses, lx, ly,
+                          hit, 1.0 / self.resolution, _RECIP, self.l_occ, self.l_free,
+                          -self.l_clamp, self.l_clamp, unowned)
+        if unowned.any():
+            raise RuntimeError(f"particles {np.flatnonzero(unowned)} met a tile they do not own")
 
     def resample(self, indices: np.ndarray) -> None:
         """Particle ``i`` takes the map of particle ``indices[i]``: references are copied."""
