@@ -528,14 +528,14 @@ def test_gated_seed_applies_only_gross_corrections():
 
 @pytest.mark.parametrize("motion_in_weight", [True, False])
 def test_proposal_weight_with_and_without_the_motion_model(motion_in_weight):
-    from backends.rbpf.filter import _GRID, ParticleFilter
+    from backends.rbpf.filter import _GRID, ParticleFilter, scan_model
     local, hit = _room()
     config = RbpfConfig(particles=2, motion_in_weight=motion_in_weight)
     pf = ParticleFilter(config, np.zeros(3), np.random.default_rng(0))
     for _ in range(3):
         pf.maps.integrate(pf.poses, local, hit)
     pf.poses[1] = [-0.3, 0.0, 0.0]  # same map, but odometry from 0.3 m further back
-    model = ScanModel(local, pf.maps, config.sigma, config.kernel, config.unmatched_d2)
+    model = scan_model(local, pf.maps, config)
     start = np.tile([0.02, -0.01, 0.01], (2, 1))  # both climbs run the same course
     _, log_eta, ok = pf.improved_proposal(model, start, np.zeros(3))
     assert ok.all()
