@@ -495,23 +495,47 @@ def test_fuse_correction_keeps_what_the_scan_constrains():
     assert prior[0, 0] == pytest.approx(0.02 + motion.VARIANCE_FLOOR[0])
 
 
-def test_correlative_correction_recovers_a_large_odometry_error():
-    from backends.rbpf.config import RbpfConfig
+def _room_filter(config):
+    """A filter whose particles all sit at the origin of a room mapped three times, and the
+    room's points (a wall inside it breaks the symmetry)."""
     from backends.rbpf.filter import ParticleFilter
     room, _ = _room(n=270)
-    wall = np.column_stack([np.linspace(0.5, 1.5, 40), np.full(40, 1.0)])  # breaks symmetry
+    wall = np.column_stack([np.linspace(0.5, 1.5, 40), np.full(40, 1.0)])
     world = np.vstack([room, wall])
-    config = RbpfConfig(particles=4)
     pf = ParticleFilter(config, np.zeros(3), np.random.default_rng(0))
     for _ in range(3):
         pf.maps.integrate(pf.poses, world, np.ones(len(world), bool))
+    return pf, world
+
+
+def _scan_model_at(pf, world, pose):
+    """The scan model of ``world`` seen from ``pose``, against ``pf``'s maps."""
+    return ScanModel(se2.transform_points(se2.inverse(pose), world), pf.maps, pf.config.sigma,
+                     pf.config.kernel)
+
+
+def test_correlative_correction_recovers_a_large_odometry_error():
+    from backends.rbpf.config import RbpfConfig
+    pf, world = _room_filter(RbpfConfig(particles=4))
     odometry = np.array([0.5, 0.0, 0.0])
     error = np.array([0.1, 0.0, 0.2])  # 10 cm and 11 degrees: outside the hill climber's basin
-    truth = se2.compose(odometry, error)
-    model = ScanModel(se2.transform_points(se2.inverse(truth), world), pf.maps, config.sigma,
-                      config.kernel)
+    model = _scan_model_at(pf, world, se2.compose(odometry, error))
     correction = pf.correlative_correction(model, odometry)
     np.testing.assert_allclose(correction, error, atol=0.02)
+
+
+@pytest.mark.parametrize("error, gross", [((0.3, 0.0, 0.25), True), ((0.02, 0.0, 0.01), False)])
+def test_gated_seed_in_the_proposal_applies_and_counts_only_gross_corrections(error, gross):
+    pf, world = _room_filter(RbpfConfig(particles=4, seed_search="gated"))
+    odometry = np.array([0.5, 0.0, 0.0])
+    truth = se2.compose(odometry, np.array(error))
+    model = _scan_model_at(pf, world, truth)
+    n = pf.config.particles
+    start = np.tile(odometry, (n, 1))
+    poses, _, matched = pf.improved_proposal(model, start, odometry)
+    assert pf.gated_corrections == int(gross)
+    assert matched.all()
+    np.testing.assert_allclose(poses, np.tile(truth, (n, 1)), atol=0.05)
 
 
 def test_gated_seed_applies_only_gross_corrections():
@@ -523,7 +547,7 @@ def test_gated_seed_applies_only_gross_corrections():
     assert not pf._gross(np.array([3.0, 0.0, 0.0]) * sigma, inc)  # 9 < 16.3
     assert pf._gross(np.array([3.0, 3.0, 0.0]) * sigma, inc)  # 18 > 16.3
     assert pf._gross(np.array([-0.6, 0.0, 0.0]), inc)  # backing up where odometry went on
-    assert pf.gated_corrections == 2
+    assert pf.gated_corrections == 0  # counted where the proposal applies one, not here
 
 
 @pytest.mark.parametrize("motion_in_weight", [True, False])

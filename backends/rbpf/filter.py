@@ -226,9 +226,7 @@ class ParticleFilter:
         """Whether a correction (3,) of the odometry prediction is beyond ``seed_gate`` in
         squared Mahalanobis distance under the motion model (:func:`odometry_covariance`)."""
         covariance = odometry_covariance(increment, self.alphas)
-        gross = float(correction @ np.linalg.solve(covariance, correction)) > self.config.seed_gate
-        self.gated_corrections += gross
-        return gross
+        return float(correction @ np.linalg.solve(covariance, correction)) > self.config.seed_gate
 
     def improved_proposal(self, model: ScanModel, start: np.ndarray,
                           increment: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
@@ -251,9 +249,10 @@ class ParticleFilter:
             self.poses, motion.decompose(increment))
         if c.seed_search != "none":
             correction = self.correlative_correction(model, increment)
-            if correction is not None and (c.seed_search == "correlative"
-                                           or self._gross(correction, increment)):
+            gated = c.seed_search == "gated"
+            if correction is not None and (not gated or self._gross(correction, increment)):
                 seed, start = se2.compose(seed, correction), se2.compose(start, correction)
+                self.gated_corrections += gated
         if c.coarse_kernel > 0:
             seed, _, _ = model.hill_climb(seed, 2 * c.match_step_xy, 2 * c.match_step_theta, 2,
                                           kernel=c.coarse_kernel)
