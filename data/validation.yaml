@@ -13,7 +13,7 @@ backends:
   pso-ga: {max_ate_m: 0.40, measured_ate_m: 0.220}
   ekf: {max_ate_m: 0.30, measured_ate_m: 0.233}
   fastslam: {max_ate_m: 0.40, measured_ate_m: 0.197}
-  rbpf: {max_ate_m: 0.20, measured_ate_m: 0.127}
+  rbpf: {max_ate_m: 0.20, measured_ate_m: 0.118}
   gtsam-pose-graph: {max_ate_m: 0.05, measured_ate_m: 0.020}
   kiss-icp: {max_ate_m: 0.60, measured_ate_m: 0.461}
 # Dead reckoning of the shared logs (../shared/data/README.md, ATE RMSE after SE(2)

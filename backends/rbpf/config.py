@@ -149,11 +149,12 @@ class RbpfConfig(BackendConfig):
     sample_range_xy: float = Field(0.01, ge=0, description="K-point grid half-width, m.")
     sample_range_theta: float = Field(0.005, ge=0, description="K-point grid half-width, rad.")
     motion_in_weight: bool = Field(
-        True, description="The K points' tau_j = p(z | m, x_j) p(x_j | x', u) of Eq. 16-18 "
+        False, description="The K points' tau_j = p(z | m, x_j) p(x_j | x', u) of Eq. 16-18 "
         "(Grisetti et al.) include the motion model (True), or only the scan likelihood "
-        "(False): gmapping's code, whose scanMatch() adds the likelihood at the match "
-        "(likelihoodAndScore's l) to the weight, so that the motion model enters only "
-        "through the sample the climb starts from.")
+        "(False, the default): gmapping's code, whose scanMatch() adds the likelihood at the "
+        "match (likelihoodAndScore's l) to the weight, so that the motion model enters only "
+        "through the sample the climb starts from. False measured better or level on the "
+        "shared logs (docs/rbpf.md, session 8 sweep).")
     min_match_fraction: float = Field(
         0.3, ge=0, le=1, description="A match with fewer matched beams falls back to the motion "
         "model (not in the paper).")

@@ -7,9 +7,9 @@ gmapping's form (Grisetti, Stachniss & Burgard, IEEE T-RO 23(1), 2007):
 * proposal ``improved`` (section IV of Grisetti et al.): from the odometry prediction (or a
   motion-model sample, ``match_start``), hill-climb scan matching against the particle's own
   map to ``x_hat`` (with ``coarse_kernel``, a coarse pass with a wide search kernel first);
-  evaluate ``K = 27`` points ``x_j`` on a grid around it, ``tau_j = p(z | m, x_j) p(x_j |
-  x_{t-1}, u)`` (without the motion factor with ``motion_in_weight=False``, as gmapping's
-  code weights); sample from
+  evaluate ``K = 27`` points ``x_j`` on a grid around it, ``tau_j = p(z | m, x_j)`` as
+  gmapping's code weights (times the motion factor ``p(x_j | x_{t-1}, u)`` of Grisetti et
+  al.'s Eq. 16 with ``motion_in_weight=True``); sample from
   ``N(mu, Sigma)`` with ``mu = sum tau_j x_j / eta``, ``Sigma = sum tau_j (x_j - mu)(x_j -
   mu)^T / eta`` (Eq. 16-17), and weight by ``eta = sum_j tau_j`` (Eq. 18, times the grid cell
   volume so that a failed match falling back to the motion model is on the same scale);
