@@ -4,8 +4,8 @@ Usage: python scripts/rbpf_memory.py [LOG]   (default intel)
 
 Each point is one ``slamkit bench rbpf`` in its own process, so every peak RSS starts from a
 fresh interpreter. Prints, per particle count and number of scans: peak RSS, RSS before the
-run, the tiles the shared maps hold, and the tiles N unshared maps would hold (32 x 32 float32
-cells, 4 KiB each).
+run, the tiles the shared maps hold, and the tiles N unshared maps would hold (32 x 32 cells of
+a float32 log-odds and, with the default ``hit_means``, 6 bytes of mean hit and count: 10 KiB).
 """
 
 from __future__ import annotations
@@ -14,9 +14,12 @@ import json
 import subprocess
 import sys
 
+from backends.rbpf import RbpfConfig
+
 PARTICLES = (10, 30, 100)
 SCANS = (300, 600, None)
-TILE_KIB = 4
+_DEFAULTS = RbpfConfig()
+TILE_KIB = _DEFAULTS.tile_size ** 2 * (4 + 6 * _DEFAULTS.hit_means) / 1024
 
 
 def bench(log: str, particles: int, scans: int | None) -> dict:

@@ -128,3 +128,13 @@ def test_gmapping_style_matching_without_the_correlative_seed_still_tracks(loop)
     est = RbpfBackend(RbpfConfig(seed_search="none", match_start="sample", coarse_kernel=3,
                                  **FAST)).run(log, np.random.default_rng(1))
     assert ate(log.reference, est.trajectory).rmse < 0.06
+
+
+def test_bench_rbpf_on_a_slice_of_intel_with_its_config_fields(shared_data, monkeypatch):
+    from backends.rbpf.benchmark import bench_rbpf
+    monkeypatch.setenv("SLAMKIT_DATA", str(shared_data))
+    result = bench_rbpf(log="intel", particles=3, scans=12, optimiser="none", max_range=50)
+    assert (result["scans"], result["particles"], result["max_range"]) == (12, 3, 50.0)
+    assert result["ms_per_scan"] > 0 and result["peak_rss_mb"] >= result["rss_before_mb"] > 0
+    assert 0 < result["distinct_tiles"] <= result["referenced_tiles"]
+    assert bench_rbpf(log="intel", particles=3, scans=12, optimiser="none")["max_range"] == 20.0

@@ -27,10 +27,10 @@ def load_log(name: str) -> Log:
     return shared_carmen_log(f"{name}-corrected.log.gz", "the rbpf benchmark")
 
 @register_benchmark("rbpf", "the rbpf backend on a shared CARMEN log: ms per scan and peak "
-                    "memory (params: log, particles, scans, optimiser, seed_search)")
+                    "memory (params: log, particles, scans, optimiser, seed_search, max_range)")
 def bench_rbpf(log: str = "intel", particles: int = 30, scans: int | None = None,
                optimiser: str = "firefly", seed: int = 0,
-               seed_search: str = "none") -> dict[str, Any]:
+               seed_search: str = "none", max_range: float | None = None) -> dict[str, Any]:
     """Run the filter once on (the first ``scans`` steps of) a shared CARMEN log.
 
     A 5-scan warm-up run compiles the numba kernels first, so neither time nor memory counts
@@ -49,6 +49,8 @@ def bench_rbpf(log: str = "intel", particles: int = 30, scans: int | None = None
         Seed of the run's ``numpy.random.Generator``.
     seed_search : str
         ``none`` (the default), ``gated`` or ``correlative`` (``RbpfConfig.seed_search``).
+    max_range : float, optional
+        Usable beam range, m (default: ``RbpfConfig``'s, 20 m).
 
     Returns
     -------
@@ -63,7 +65,9 @@ def bench_rbpf(log: str = "intel", particles: int = 30, scans: int | None = None
     data = load_log(log)
     if scans is not None:
         data = data.head(scans)
-    config = RbpfConfig(particles=particles, optimiser=optimiser, seed_search=seed_search)
+    ranged = {} if max_range is None else {"max_range": max_range}
+    config = RbpfConfig(particles=particles, optimiser=optimiser, seed_search=seed_search,
+                        **ranged)
     RbpfBackend(config).run(data.head(min(5, len(data))), np.random.default_rng(seed))
     before = rss_mb()
     reset_peak()
@@ -72,7 +76,7 @@ def bench_rbpf(log: str = "intel", particles: int = 30, scans: int | None = None
     wall = time.perf_counter() - started
     peak = peak_rss_mb()
     result = {"log": log, "scans": len(data), "particles": particles, "optimiser": optimiser,
-              "seed_search": seed_search,
+              "seed_search": seed_search, "max_range": config.max_range,
               "ms_per_scan": 1000.0 * wall / len(data), "wall_s": wall, "peak_rss_mb": peak,
               "rss_before_mb": before, "mean_n_eff": estimate.diagnostics["mean_n_eff"],
               "distinct_tiles": estimate.diagnostics["distinct_tiles"],
