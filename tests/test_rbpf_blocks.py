@@ -123,6 +123,31 @@ def test_gradient_descent_decreases_a_smooth_cost():
     np.testing.assert_allclose(-out.log_likelihood, after)
 
 
+def test_gradient_descent_round_is_the_forward_difference_step_on_each_own_map():
+    s = _swarm(n=4)
+    centres = np.array([[0.3, 0.0, 0.1], [-0.2, 0.4, 0.0], [0.0, -0.3, -0.2], [0.5, 0.5, 0.3]])
+    weights = np.array([1.0, 2.0, 3.0])
+
+    def score(poses, owners):  # each particle's "map" peaks at its own centre
+        return -np.sum(weights * (poses - centres[owners]) ** 2, axis=1)
+
+    s.log_likelihood = score(s.poses, np.arange(4))
+    x, f0 = s.poses.copy(), -s.log_likelihood.copy()
+    step, theta_scale, delta = 0.01, 0.5, 0.002
+    out = optimisers.gradient_descent(s, score, budget=16, step=step, theta_scale=theta_scale,
+                                      delta=delta)
+    scale = np.array([1.0, 1.0, theta_scale])
+    grad = np.empty((4, 3))
+    for axis in range(3):
+        probe = x.copy()
+        probe[:, axis] += delta * scale[axis]
+        grad[:, axis] = (-score(probe, np.arange(4)) - f0) / (delta * scale[axis])
+    norm = np.linalg.norm(grad * scale, axis=1)
+    expected = x - (step / norm)[:, None] * grad * scale**2
+    assert out.evaluations == 16
+    np.testing.assert_allclose(out.poses, expected, rtol=0, atol=1e-12)
+
+
 def test_aco_samples_from_the_archive_gaussian_kernel():
     poses = np.array([[0.0, 0.0, 0.0], [1.0, 0.0, 0.1], [0.0, 2.0, -0.1], [3.0, 1.0, 0.2]])
     log_w = np.array([0.0, 3.0, 1.0, 2.0])  # ranks: 1, 3, 2, 0

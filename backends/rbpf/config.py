@@ -153,8 +153,9 @@ class RbpfConfig(BackendConfig):
         "(Grisetti et al.) include the motion model (True), or only the scan likelihood "
         "(False, the default): gmapping's code, whose scanMatch() adds the likelihood at the "
         "match (likelihoodAndScore's l) to the weight, so that the motion model enters only "
-        "through the sample the climb starts from. False measured better or level on the "
-        "shared logs (docs/rbpf.md, session 8 sweep).")
+        "through the sample the climb starts from. False gave the lower best-optimiser ATE on "
+        "five shared logs of six (level on freiburg-101) and keeps freiburg-079 without the "
+        "gated seed (docs/rbpf.md, session 8 sweep).")
     min_match_fraction: float = Field(
         0.3, ge=0, le=1, description="A match with fewer matched beams falls back to the motion "
         "model (not in the paper).")

@@ -134,11 +134,12 @@ def gradient_descent(swarm: Swarm, score: Score, budget: int, step: float = 0.01
     while left >= 4:
         idx = np.arange(min(n, left // 4))
         x, f0 = swarm.poses[idx], -swarm.log_likelihood[idx]
-        grad = np.empty((len(idx), 3))
-        for axis in range(3):
-            probe = x.copy()
-            probe[:, axis] += delta * scale[axis]
-            grad[:, axis] = (-score(probe, idx) - f0) / (delta * scale[axis])
+        # (particle, axis, 3), scored in one batch, a particle's three probes in a row: they
+        # read the same map cells
+        probes = np.repeat(x[:, None], 3, axis=1)
+        probes[:, [0, 1, 2], [0, 1, 2]] += delta * scale
+        f = -score(probes.reshape(-1, 3), np.repeat(idx, 3)).reshape(len(idx), 3)
+        grad = (f - f0[:, None]) / (delta * scale)
         direction = grad * scale**2  # steepest descent in the metric diag(1, 1, 1/scale²)
         norm = np.linalg.norm(grad * scale, axis=1)
         norm[norm == 0] = np.inf
