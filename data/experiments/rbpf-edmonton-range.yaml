@@ -1,7 +1,7 @@
 # The four RBPF optimisers at 30 particles on edmonton with a 50 m usable range instead of the
 # default 20 m. Edmonton has the most beams beyond 20 m of the six logs (6.8 % of its returns,
 # against 0.2-4 % elsewhere), and plain gmapping there went from 0.33 to 0.13 m ATE with the
-# longer range (docs/rbpf.md). 50 m is the log's own sensor range (51.2 m no-return).
+# longer range (docs/rbpf.md). 50 m is about the log's own sensor range (51.1 m).
 # Figures in docs/rbpf.md come from:
 #   slamkit run data/experiments/rbpf-edmonton-range.yaml
 #   python scripts/rbpf_table.py results/rbpf-edmonton-range
