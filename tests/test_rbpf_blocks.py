@@ -296,6 +296,38 @@ def test_copy_on_write_leaves_other_particles_unchanged():
     assert one_map < maps.distinct_tiles() <= 2 * one_map + 4
 
 
+def test_copy_on_write_copies_the_hit_means():
+    local, hit = _scan()
+    maps = TileMaps(2, 0.05, tile_size=16, hit_means=True)
+    for _ in range(2):  # a first write fills slots that the copy below could reuse
+        maps.integrate(np.zeros((2, 3)), local, hit, only=0)
+    maps.resample(np.zeros(2, int))
+    # A free beam up to just short of the wall copies the wall's tile for particle 1
+    # without changing any occupied cell or mean there.
+    maps.integrate(np.zeros((2, 3)), np.array([[1.9, 0.01]]), np.zeros(1, bool), only=1)
+    assert maps.distinct_tiles() > maps.referenced_tiles() // 2
+    box = (np.zeros(2), 3.0)
+    np.testing.assert_array_equal(maps.occupied_points(1, *box), maps.occupied_points(0, *box))
+
+
+def test_writing_a_shared_tile_is_flagged_and_leaves_it_unchanged():
+    from backends.rbpf import maps as tile_maps
+    local, hit = _scan()
+    maps = TileMaps(2, 0.05, tile_size=32, hit_means=True)
+    maps.integrate(np.zeros((2, 3)), local, hit, only=0)
+    maps.resample(np.zeros(2, int))  # both particles now share every tile
+    pool, means = maps.pool.copy(), maps.means.copy()
+    unowned = np.zeros(2, np.bool_)
+    lx, ly = np.ascontiguousarray(local[:, 0]), np.ascontiguousarray(local[:, 1])
+    tile_maps.write_scan_kernel(maps.pool, maps.means, True, maps.refcount, maps.tables,
+                                maps.tile_row0, maps.tile_col0, maps.bits, 0, 1, np.zeros((2, 3)),
+                                lx, ly, hit, 1.0 / 0.05, tile_maps._RECIP, 0.85, -0.1, -5.0, 5.0,
+                                unowned)
+    assert unowned.tolist() == [True, False]
+    np.testing.assert_array_equal(maps.pool, pool)
+    np.testing.assert_array_equal(maps.means, means)
+
+
 def _room(n=180, half=2.013):
     """A scan of a square room (half-width ``half``) from its centre, 270 degrees."""
     a = np.linspace(-0.75 * np.pi, 0.75 * np.pi, n)
@@ -458,6 +490,20 @@ def test_hill_climb_is_gmappings_optimize(match_score):
         m.match_evaluations = 0
         m.hill_climb(np.array([[0.04, -0.03, 0.03]]), 0.05, 0.05, 5)
     assert first.match_evaluations < model.match_evaluations
+
+
+def test_scan_bound_cuts_only_moves_that_cannot_be_taken():
+    from backends.rbpf.likelihood import _scan_bound
+    rng = np.random.default_rng(0)
+    ncost = np.concatenate([rng.uniform(0.0, 10.0, 20000), [1.0, 0.3]])
+    penalty = np.concatenate([ncost[:-2] * 10.0 ** rng.uniform(-18, 0, 20000), [0.0, 0.1]])
+    rounded_low = 0
+    for c, p in zip(ncost, penalty):
+        b = _scan_bound(c, p)
+        assert b + p >= c  # a scan cost >= b cannot make the move
+        assert b - (c - p) <= 4 * np.spacing(c)  # and b is not looser than rounding
+        rounded_low += (c - p) + p < c
+    assert rounded_low > 0  # the cases where c - p alone would be unsafe occurred
 
 
 def test_unmatched_beams_cost_unmatched_d2():

@@ -106,14 +106,19 @@ def _beam_d2(pool, means, use_means, table, tr0, tc0, bits, mask, ex, ey, fx, fy
 
 @numba.njit(inline="always")
 def _score_one(pool, means, use_means, table, tr0, tc0, bits, mask, x, y, t, bx, by, ux, uy,
-               inv, res, k, null_d2, free_check, match_sigma):
+               inv, res, k, null_d2, free_check, match_sigma, bound=np.inf):
     """One pose: ``(sum of capped d², matched beams, gmapping's score sum exp(-d² /
-    match_sigma) over the matched beams)``; the score is 0 for ``match_sigma <= 0``."""
+    match_sigma) over the matched beams)``; the score is 0 for ``match_sigma <= 0``.
+
+    The sum stops at the first beam where it reaches ``bound`` (then the result is ``(inf,
+    0, 0)``): every term is >= 0, so the full sum could not fall below the bound either."""
     c, s = np.cos(t), np.sin(t)
     total = 0.0
     matched = 0
     score = 0.0
     for j in range(bx.shape[0]):
+        if total >= bound:
+            return np.inf, 0, 0.0
         ex, ey = x + c * bx[j] - s * by[j], y + s * bx[j] + c * by[j]
         fx = fy = 0.0
         if free_check:
@@ -161,6 +166,17 @@ def _climb_cost(total, score, score_mode):
     return -score if score_mode == 1 else total
 
 
+@numba.njit(inline="always")
+def _scan_bound(ncost, penalty):
+    """A bound ``b`` on the scan cost ``v`` such that ``v >= b`` implies ``v + penalty >=
+    ncost`` in floating point (``v + penalty`` rises with ``v``), so a partial sum that
+    reaches ``b`` cannot make the move."""
+    b = ncost - penalty
+    while b + penalty < ncost:
+        b = np.nextafter(b, np.inf)
+    return b
+
+
 @numba.njit(cache=True, parallel=True)
 def hill_climb_kernel(pool, means, use_means, tables, tr0, tc0, bits, starts, bx, by, ux, uy,
                       inv, res, k, null_d2, free_check, match_sigma, score_mode, poll_best,
@@ -175,7 +191,9 @@ def hill_climb_kernel(pool, means, use_means, tables, tr0, tc0, bits, starts, bx
     ``m`` moves costs ``1 + 6 (refinements + 1) + 5 m`` evaluations (at most 400). The cost
     is :func:`_climb_cost` plus the prior ``sum_a prior[a] e_a²``, ``e`` the pose minus
     ``centres[p]`` in the frame of ``centres[p]`` (all-zero ``prior``: the scan alone);
-    ``out_d2`` is the capped ``sum d²`` at the result."""
+    ``out_d2`` is the capped ``sum d²`` at the result. With the distance score a move's sum
+    stops once it reaches the cost to beat (:func:`_scan_bound`): the same climb, faster
+    (docs/rbpf.md, "Speed (session 9)")."""
     mask = (1 << bits) - 1
     for p in numba.prange(starts.shape[0]):
         table = tables[p]
@@ -187,8 +205,8 @@ def hill_climb_kernel(pool, means, use_means, tables, tr0, tc0, bits, starts, bx
                                           free_check, match_sigma)
         ex, ey = gc * (x - gx) + gs * (y - gy), -gs * (x - gx) + gc * (y - gy)
         et = (t - gt + np.pi) % (2 * np.pi) - np.pi
-        best = (_climb_cost(scan, score, score_mode)
-                + prior[0] * ex * ex + prior[1] * ey * ey + prior[2] * et * et)
+        best = _climb_cost(scan, score, score_mode) + (
+            prior[0] * ex * ex + prior[1] * ey * ey + prior[2] * et * et)
         evals = 1
         sxy, st = step_xy, step_t
         done, last, back = 0, 0, -1
@@ -202,14 +220,17 @@ def hill_climb_kernel(pool, means, use_means, tables, tr0, tc0, bits, starts, bx
                 cx = x + sxy * ((d == 0) - (d == 1))
                 cy = y + sxy * ((d == 2) - (d == 3))
                 ct = t + st * ((d == 4) - (d == 5))
-                v, mt, sc = _score_one(pool, means, use_means, table, tr0, tc0, bits, mask, cx,
-                                       cy, ct, bx, by, ux, uy, inv, res, k, null_d2,
-                                       free_check, match_sigma)
                 ex = gc * (cx - gx) + gs * (cy - gy)
                 ey = -gs * (cx - gx) + gc * (cy - gy)
                 et = (ct - gt + np.pi) % (2 * np.pi) - np.pi
-                total = (_climb_cost(v, sc, score_mode)
-                         + prior[0] * ex * ex + prior[1] * ey * ey + prior[2] * et * et)
+                penalty = prior[0] * ex * ex + prior[1] * ey * ey + prior[2] * et * et
+                # A move is taken only if its cost beats ncost; the distance score's sum of
+                # d² can stop once it is that high (the gmapping score only ever falls).
+                bound = _scan_bound(ncost, penalty) if score_mode == 0 else np.inf
+                v, mt, sc = _score_one(pool, means, use_means, table, tr0, tc0, bits, mask, cx,
+                                       cy, ct, bx, by, ux, uy, inv, res, k, null_d2,
+                                       free_check, match_sigma, bound)
+                total = _climb_cost(v, sc, score_mode) + penalty
                 evals += 1
                 if total < ncost:
                     nx, ny, nt, ncost, nscan, nmatched, nmove = cx, cy, ct, total, v, mt, d

@@ -42,6 +42,24 @@ MEAN_UNIT = 1.0 / MEAN_SCALE
 
 
 @numba.njit(inline="always")
+def _owned(refcount, table, ti, tj):
+    """Whether tile ``(ti, tj)`` of one particle is its own (known, and no other particle
+    references it). Tested inline before :func:`_own_tile`: with the copy inlined too, the
+    walk over owned tiles took 12 times as long."""
+    t = table[ti, tj]
+    return t >= 0 and refcount[t] == 1
+
+
+@numba.njit
+def _copy_slot(a, src, dst):
+    """``a[dst] = a[src]`` for a C-contiguous pool ``a``, as one flat loop (a third of the
+    time of the slice assignment on a tile out of cache)."""
+    s, d = a[src].reshape(-1), a[dst].reshape(-1)
+    for j in range(s.shape[0]):
+        d[j] = s[j]
+
+
+@numba.njit
 def _own_tile(pool, means, use_means, refcount, table, ti, tj, free, nf):
     """Pool slot of tile ``(ti, tj)`` of one particle, made private first (copy-on-write):
     an unknown tile gets a fresh zero tile, a shared one (``refcount > 1``) a copy."""
@@ -57,9 +75,9 @@ def _own_tile(pool, means, use_means, refcount, table, ti, tj, free, nf):
     elif refcount[t] > 1:
         nf -= 1
         s = free[nf]
-        pool[s, :, :] = pool[t, :, :]
+        _copy_slot(pool, t, s)
         if use_means:
-            means[s] = means[t]
+            _copy_slot(means, t, s)
         refcount[t] -= 1
         refcount[s] = 1
         table[ti, tj] = s
@@ -142,11 +160,27 @@ def own_tiles_kernel(pool, means, use_means, refcount, tables, tr0, tc0, bits, f
                     ti, tj = tr - tr0, tc - tc0
                     if ti < 0 or tj < 0 or ti >= table.shape[0] or tj >= table.shape[1]:
                         raise IndexError("beam leaves the tile table (cover() too small)")
-                    _, nf = _own_tile(pool, means, use_means, refcount, table, ti, tj, free, nf)
+                    if not _owned(refcount, table, ti, tj):
+                        _, nf = _own_tile(pool, means, use_means, refcount, table, ti, tj, free,
+                                          nf)
                 k0 = k1 + 1
             ti, tj = (rows[j] >> bits) - tr0, (cols[j] >> bits) - tc0  # the end cell, to be sure
-            _, nf = _own_tile(pool, means, use_means, refcount, table, ti, tj, free, nf)
+            if not _owned(refcount, table, ti, tj):
+                _, nf = _own_tile(pool, means, use_means, refcount, table, ti, tj, free, nf)
     return stop, nf
+
+
+@numba.njit(inline="always")
+def _writable(refcount, table, tr0, tc0, bits, r, c, cur_i, cur_j, t):
+    """Pool slot of cell ``(r, c)``'s tile, looked up only when the tile is not the last one
+    ``(cur_i, cur_j)`` with slot ``t``: ``(slot, tile row, tile col)``, slot -1 if the tile is
+    not the particle's own."""
+    ti, tj = (r >> bits) - tr0, (c >> bits) - tc0
+    if ti != cur_i or tj != cur_j:
+        t = table[ti, tj]
+        if t >= 0 and refcount[t] != 1:
+            t = -1
+    return t, ti, tj
 
 
 @numba.njit(cache=True, parallel=True)
@@ -156,9 +190,11 @@ def write_scan_kernel(pool, means, use_means, refcount, tables, tr0, tc0, bits, 
     """Trace one scan from the pose of every particle ``start .. stop - 1`` into its map, in
     parallel over the particles: the tiles were made private by :func:`own_tiles_kernel`, so
     no two particles write the same tile. ``poses`` (N, 3), ``lx, ly, hit`` (B,) the beam end
-    points (robot frame) and hit flags. With ``use_means`` a hit also updates the running
-    mean of its end cell's hits. ``unowned[p]`` is set where particle ``p`` met a tile that is
-    not its own (a bug: :meth:`TileMaps.integrate` raises)."""
+    points (robot frame) and hit flags. A beam's walk (major axis ``k = 0 .. a``) updates its
+    ``a`` free cells, then its end cell (the walk lands on it exactly), free or, for a hit,
+    occupied; with ``use_means`` a hit also updates the running mean of its end cell's hits.
+    ``unowned[p]`` is set where particle ``p`` met a tile that is not its own (a bug:
+    :meth:`TileMaps.integrate` raises)."""
     mask = (1 << bits) - 1
     b = lx.shape[0]
     for p in numba.prange(start, stop):
@@ -171,34 +207,41 @@ def write_scan_kernel(pool, means, use_means, refcount, tables, tr0, tc0, bits, 
         cur_i, cur_j, t = -1, -1, -1
         for j in range(b):
             sr, sc, steep, a, slope = _walk(rs, cs, rows[j], cols[j], recip)
+            dr_k, dc_k = (sr, 0) if steep else (0, sc)  # per major step
+            dr_m, dc_m = (0, sc) if steep else (sr, 0)  # per minor step
             acc = raycast._HALF
-            for k in range(a + 1):
+            ok = True
+            for k in range(a):
                 m = acc >> 32
-                r = rs + k * sr if steep else rs + m * sr
-                cc = cs + m * sc if steep else cs + k * sc
-                if k == a:  # the end cell (the fixed-point walk lands on it exactly)
-                    r, cc = rows[j], cols[j]
-                ti, tj = (r >> bits) - tr0, (cc >> bits) - tc0
-                if ti != cur_i or tj != cur_j:
-                    t = table[ti, tj]
-                    cur_i, cur_j = ti, tj
-                    if t < 0 or refcount[t] != 1:
-                        unowned[p] = True
-                        break
-                end_hit = k == a and hit[j]
-                delta = l_occ if end_hit else l_free
-                v = pool[t, r & mask, cc & mask] + delta
+                r, cc = rs + k * dr_k + m * dr_m, cs + k * dc_k + m * dc_m
+                t, cur_i, cur_j = _writable(refcount, table, tr0, tc0, bits, r, cc, cur_i,
+                                            cur_j, t)
+                if t < 0:
+                    ok = False
+                    break
+                v = pool[t, r & mask, cc & mask] + l_free
                 pool[t, r & mask, cc & mask] = min(max(v, lo), hi)
-                if use_means and end_hit:
-                    cell = means[t, r & mask, cc & mask]
-                    count = min(np.int64(cell[2]) + 1, MAX_HITS)
-                    mx, my = cell[0] * MEAN_UNIT, cell[1] * MEAN_UNIT
-                    mx += (min(max(ex[j] - cc - 0.5, -0.5), 0.5) - mx) / count
-                    my += (min(max(ey[j] - r - 0.5, -0.5), 0.5) - my) / count
-                    cell[0] = np.int16(np.rint(mx * MEAN_SCALE))
-                    cell[1] = np.int16(np.rint(my * MEAN_SCALE))
-                    cell[2] = np.int16(count)
                 acc += slope
+            r, cc = rows[j], cols[j]
+            if ok:
+                t, cur_i, cur_j = _writable(refcount, table, tr0, tc0, bits, r, cc, cur_i,
+                                            cur_j, t)
+                ok = t >= 0
+            if not ok:
+                unowned[p] = True
+                cur_i, cur_j = -1, -1
+                continue
+            v = pool[t, r & mask, cc & mask] + (l_occ if hit[j] else l_free)
+            pool[t, r & mask, cc & mask] = min(max(v, lo), hi)
+            if use_means and hit[j]:
+                cell = means[t, r & mask, cc & mask]
+                count = min(np.int64(cell[2]) + 1, MAX_HITS)
+                mx, my = cell[0] * MEAN_UNIT, cell[1] * MEAN_UNIT
+                mx += (min(max(ex[j] - cc - 0.5, -0.5), 0.5) - mx) / count
+                my += (min(max(ey[j] - r - 0.5, -0.5), 0.5) - my) / count
+                cell[0] = np.int16(np.rint(mx * MEAN_SCALE))
+                cell[1] = np.int16(np.rint(my * MEAN_SCALE))
+                cell[2] = np.int16(count)
 
 
 class TileMaps:
