@@ -4,8 +4,8 @@ Usage: python scripts/rbpf_memory.py [LOG]   (default intel)
 
 Each point is one ``slamkit bench rbpf`` in its own process, so every peak RSS starts from a
 fresh interpreter. Prints, per particle count and number of scans: peak RSS, RSS before the
-run, the tiles the shared maps hold, and the tiles N unshared maps would hold (32 x 32 cells of
-a float32 log-odds and, with the default ``hit_means``, 6 bytes of mean hit and count: 10 KiB).
+run, the log-odds tiles the shared maps hold and the MiB of all their tiles (log-odds and mean
+hits), and the same for N unshared maps.
 """
 
 from __future__ import annotations
@@ -14,12 +14,8 @@ import json
 import subprocess
 import sys
 
-from backends.rbpf import RbpfConfig
-
 PARTICLES = (10, 30, 100)
 SCANS = (300, 600, None)
-_DEFAULTS = RbpfConfig()
-TILE_KIB = _DEFAULTS.tile_size ** 2 * (4 + 6 * _DEFAULTS.hit_means) / 1024
 
 
 def bench(log: str, particles: int, scans: int | None) -> dict:
@@ -38,11 +34,10 @@ def main(log: str) -> None:
     for particles in PARTICLES:
         for scans in SCANS:
             r = bench(log, particles, scans)
-            held, unshared = r["distinct_tiles"], r["referenced_tiles"]
             print(f"| {particles} | {r['scans']} | {r['peak_rss_mb']:.0f} | "
-                  f"{r['rss_before_mb']:.0f} | {held} ({held * TILE_KIB / 1024:.0f}) | "
-                  f"{unshared} ({unshared * TILE_KIB / 1024:.0f}) | {r['ms_per_scan']:.1f} |",
-                  flush=True)
+                  f"{r['rss_before_mb']:.0f} | {r['distinct_tiles']} "
+                  f"({r['held_tile_mib']:.0f}) | {r['referenced_tiles']} "
+                  f"({r['unshared_tile_mib']:.0f}) | {r['ms_per_scan']:.1f} |", flush=True)
 
 
 if __name__ == "__main__":

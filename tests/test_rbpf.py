@@ -103,6 +103,7 @@ def test_map_sharing_keeps_memory_well_below_n_grids(loop, firefly_run):
     d = firefly_run.diagnostics
     assert d["distinct_tiles"] < 0.1 * d["particles"] * d["grid_tiles"]
     assert d["distinct_tiles"] < d["referenced_tiles"]
+    assert d["held_tile_mib"] < 0.5 * d["unshared_tile_mib"]
     # Resampling at every scan: the particles share all but the tiles they wrote since the
     # last resampling, each from its own pose (measured 0.53 of the references; 1 = no sharing).
     shared = RbpfBackend(RbpfConfig(resample_threshold=1.0, **FAST)).run(
@@ -137,4 +138,5 @@ def test_bench_rbpf_on_a_slice_of_intel_with_its_config_fields(shared_data, monk
     assert (result["scans"], result["particles"], result["max_range"]) == (12, 3, 50.0)
     assert result["ms_per_scan"] > 0 and result["peak_rss_mb"] >= result["rss_before_mb"] > 0
     assert 0 < result["distinct_tiles"] <= result["referenced_tiles"]
+    assert 0 < result["held_tile_mib"] <= result["unshared_tile_mib"]
     assert bench_rbpf(log="intel", particles=3, scans=12, optimiser="none")["max_range"] == 20.0

@@ -310,6 +310,21 @@ def test_copy_on_write_copies_the_hit_means():
     np.testing.assert_array_equal(maps.occupied_points(1, *box), maps.occupied_points(0, *box))
 
 
+def test_free_space_copies_log_odds_tiles_and_hits_copy_mean_tiles():
+    local, hit = _scan()
+    maps = TileMaps(2, 0.05, tile_size=16, hit_means=True)
+    maps.integrate(np.zeros((2, 3)), local, hit, only=0)
+    maps.resample(np.zeros(2, int))
+    cells, hits = maps.cells.distinct(), maps.hits.distinct()
+    assert 0 < hits < cells
+    maps.integrate(np.zeros((2, 3)), local, np.zeros(len(local), bool), only=1)  # no hits
+    assert maps.cells.distinct() == 2 * cells and maps.hits.distinct() == hits
+    maps.integrate(np.zeros((2, 3)), local, hit, only=1)
+    assert maps.hits.distinct() == 2 * hits
+    assert maps.held_bytes() == 2 * cells * 16 * 16 * 4 + 2 * hits * 16 * 16 * 6
+    assert maps.unshared_bytes() == maps.held_bytes()  # nothing is shared any more
+
+
 def test_writing_a_shared_tile_is_flagged_and_leaves_it_unchanged():
     from backends.rbpf import maps as tile_maps
     local, hit = _scan()
@@ -319,10 +334,11 @@ def test_writing_a_shared_tile_is_flagged_and_leaves_it_unchanged():
     pool, means = maps.pool.copy(), maps.means.copy()
     unowned = np.zeros(2, np.bool_)
     lx, ly = np.ascontiguousarray(local[:, 0]), np.ascontiguousarray(local[:, 1])
-    tile_maps.write_scan_kernel(maps.pool, maps.means, True, maps.refcount, maps.tables,
-                                maps.tile_row0, maps.tile_col0, maps.bits, 0, 1, np.zeros((2, 3)),
-                                lx, ly, hit, 1.0 / 0.05, tile_maps._RECIP, 0.85, -0.1, -5.0, 5.0,
-                                unowned)
+    cells, hits = maps.cells, maps.hits
+    tile_maps.write_scan_kernel(cells.data, cells.refcount, cells.tables, hits.data,
+                                hits.refcount, hits.tables, True, maps.tile_row0, maps.tile_col0,
+                                maps.bits, 0, 1, np.zeros((2, 3)), lx, ly, hit, 1.0 / 0.05,
+                                tile_maps._RECIP, 0.85, -0.1, -5.0, 5.0, unowned)
     assert unowned.tolist() == [True, False]
     np.testing.assert_array_equal(maps.pool, pool)
     np.testing.assert_array_equal(maps.means, means)

@@ -39,8 +39,10 @@ class RbpfBackend(OnlineBackend):
     whose scan match was used), ``evaluations`` (likelihood evaluations of the optimiser), ``match_evaluations``
     (of the scan matcher) and ``seconds``; ``seed_searches`` (correlative searches run) and
     ``gated_corrections`` (of them, applied by ``seed_search: gated``);
-    plus ``distinct_tiles`` / ``referenced_tiles`` of the maps at the end, and ``grid_tiles``,
-    the tiles of one full grid over the mapped area (N full grids hold N times that).
+    plus ``distinct_tiles`` / ``referenced_tiles`` (log-odds tiles) and ``held_tile_mib`` /
+    ``unshared_tile_mib`` (log-odds and mean-hit tiles) of the maps at the end, and
+    ``grid_tiles``, the tiles of one full grid over the mapped area (N full grids hold N times
+    that).
     """
 
     config: RbpfConfig
@@ -91,6 +93,8 @@ class RbpfBackend(OnlineBackend):
             "mean_n_eff": float(np.mean(diag.n_eff)) if diag.n_eff else None,
             "distinct_tiles": f.maps.distinct_tiles(),
             "referenced_tiles": f.maps.referenced_tiles(),
+            "held_tile_mib": f.maps.held_bytes() / 2**20,
+            "unshared_tile_mib": f.maps.unshared_bytes() / 2**20,
             "grid_tiles": int(f.maps.tables[0].size),
             "tile_size": self.config.tile_size,
         }

@@ -58,8 +58,9 @@ def bench_rbpf(log: str = "intel", particles: int = 30, scans: int | None = None
         ``ms_per_scan`` (wall ms per log step), ``wall_s``, ``peak_rss_mb`` (process peak RSS
         while the filter ran, MiB, interpreter and log included), ``rss_before_mb``,
         ``scans``, ``particles``, ``log``, ``optimiser``, ``mean_n_eff``,
-        ``distinct_tiles`` (tiles held) and ``referenced_tiles`` (what unshared maps would
-        hold). No ATE: backends may not import ``evaluation`` (score the
+        ``distinct_tiles`` (log-odds tiles held), ``referenced_tiles`` (what unshared maps
+        would hold), ``held_tile_mib`` and ``unshared_tile_mib`` (the same in MiB, log-odds and
+        mean-hit tiles together). No ATE: backends may not import ``evaluation`` (score the
         estimate with ``evaluation.ate`` outside).
     """
     data = load_log(log)
@@ -80,6 +81,8 @@ def bench_rbpf(log: str = "intel", particles: int = 30, scans: int | None = None
               "ms_per_scan": 1000.0 * wall / len(data), "wall_s": wall, "peak_rss_mb": peak,
               "rss_before_mb": before, "mean_n_eff": estimate.diagnostics["mean_n_eff"],
               "distinct_tiles": estimate.diagnostics["distinct_tiles"],
-              "referenced_tiles": estimate.diagnostics["referenced_tiles"]}
+              "referenced_tiles": estimate.diagnostics["referenced_tiles"],
+              "held_tile_mib": estimate.diagnostics["held_tile_mib"],
+              "unshared_tile_mib": estimate.diagnostics["unshared_tile_mib"]}
     logger.info("rbpf on %s: %.1f ms per scan, %.0f MiB peak", log, result["ms_per_scan"], peak)
     return result

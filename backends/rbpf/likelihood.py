@@ -56,17 +56,18 @@ def _tile(table, tr0, tc0, bits, r, c):
 
 
 @numba.njit(inline="always")
-def _cell_point(means, use_means, t, i, j, r, c, res):
-    """World point of cell ``(r, c)`` (slot ``t``, in-tile ``(i, j)``): its mean hit or centre."""
-    if use_means:
-        return ((c + 0.5 + means[t, i, j, 0] * MEAN_UNIT) * res,
-                (r + 0.5 + means[t, i, j, 1] * MEAN_UNIT) * res)
+def _cell_point(means, use_means, u, i, j, r, c, res):
+    """World point of cell ``(r, c)`` (means slot ``u``, in-tile ``(i, j)``): its mean hit, or
+    its centre without means (``u < 0``)."""
+    if use_means and u >= 0:
+        return ((c + 0.5 + means[u, i, j, 0] * MEAN_UNIT) * res,
+                (r + 0.5 + means[u, i, j, 1] * MEAN_UNIT) * res)
     return (c + 0.5) * res, (r + 0.5) * res
 
 
 @numba.njit(inline="always")
-def _beam_d2(pool, means, use_means, table, tr0, tc0, bits, mask, ex, ey, fx, fy, inv, res, k,
-             null_d2, free_check):
+def _beam_d2(pool, means, use_means, table, mean_table, tr0, tc0, bits, mask, ex, ey, fx, fy,
+             inv, res, k, null_d2, free_check):
     """Squared distance from end point ``(ex, ey)`` to the nearest qualifying occupied cell
     (``null_d2`` if none); with ``free_check``, the cell at ``(fx, fy)`` (one step back along
     the beam), shifted like the candidate, must not be occupied."""
@@ -82,13 +83,16 @@ def _beam_d2(pool, means, use_means, table, tr0, tc0, bits, mask, ex, ey, fx, fy
         if t < 0:
             return best
         tile = pool[t]
+        u = -2  # the means slot, looked up at the first occupied cell
         for dr in range(-k, k + 1):
             i = (r + dr) & mask
             for dc in range(-k, k + 1):
                 j = (c + dc) & mask
                 if tile[i, j] <= 0.0 or (free_check and tile[i + fr, j + fc] > 0.0):
                     continue
-                cx, cy = _cell_point(means, use_means, t, i, j, r + dr, c + dc, res)
+                if use_means and u == -2:
+                    u = _tile(mean_table, tr0, tc0, bits, r, c)
+                cx, cy = _cell_point(means, use_means, u, i, j, r + dr, c + dc, res)
                 best = min(best, (ex - cx) ** 2 + (ey - cy) ** 2)
         return best
     for dr in range(-k, k + 1):
@@ -98,15 +102,16 @@ def _beam_d2(pool, means, use_means, table, tr0, tc0, bits, mask, ex, ey, fx, fy
             if free_check and _read(pool, table, tr0, tc0, bits, mask, r + dr + fr,
                                     c + dc + fc) > 0.0:
                 continue
-            cx, cy = _cell_point(means, use_means, _tile(table, tr0, tc0, bits, r + dr, c + dc),
-                                 (r + dr) & mask, (c + dc) & mask, r + dr, c + dc, res)
+            u = _tile(mean_table, tr0, tc0, bits, r + dr, c + dc) if use_means else -1
+            cx, cy = _cell_point(means, use_means, u, (r + dr) & mask, (c + dc) & mask, r + dr,
+                                 c + dc, res)
             best = min(best, (ex - cx) ** 2 + (ey - cy) ** 2)
     return best
 
 
 @numba.njit(inline="always")
-def _score_one(pool, means, use_means, table, tr0, tc0, bits, mask, x, y, t, bx, by, ux, uy,
-               inv, res, k, null_d2, free_check, match_sigma, bound=np.inf):
+def _score_one(pool, means, use_means, table, mean_table, tr0, tc0, bits, mask, x, y, t, bx, by,
+               ux, uy, inv, res, k, null_d2, free_check, match_sigma, bound=np.inf):
     """One pose: ``(sum of capped d², matched beams, gmapping's score sum exp(-d² /
     match_sigma) over the matched beams)``; the score is 0 for ``match_sigma <= 0``.
 
@@ -124,8 +129,8 @@ def _score_one(pool, means, use_means, table, tr0, tc0, bits, mask, x, y, t, bx,
         if free_check:
             fx = ex - res * (c * ux[j] - s * uy[j])
             fy = ey - res * (s * ux[j] + c * uy[j])
-        d2 = _beam_d2(pool, means, use_means, table, tr0, tc0, bits, mask, ex, ey, fx, fy, inv,
-                      res, k, null_d2, free_check)
+        d2 = _beam_d2(pool, means, use_means, table, mean_table, tr0, tc0, bits, mask, ex, ey,
+                      fx, fy, inv, res, k, null_d2, free_check)
         total += d2
         if d2 < null_d2:
             matched += 1
@@ -135,29 +140,29 @@ def _score_one(pool, means, use_means, table, tr0, tc0, bits, mask, x, y, t, bx,
 
 
 @numba.njit(cache=True, parallel=True)
-def score_kernel(pool, means, use_means, tables, tr0, tc0, bits, owners, poses, bx, by, ux, uy,
-                 inv, res, k, null_d2, free_check, match_sigma, out_d2, out_matched,
+def score_kernel(pool, means, use_means, tables, mean_tables, tr0, tc0, bits, owners, poses, bx,
+                 by, ux, uy, inv, res, k, null_d2, free_check, match_sigma, out_d2, out_matched,
                  out_score):  # pragma: no cover (jit)
     """:func:`_score_one` of each pose ``m`` against map ``owners[m]``."""
     mask = (1 << bits) - 1
     for m in numba.prange(poses.shape[0]):
         out_d2[m], out_matched[m], out_score[m] = _score_one(
-            pool, means, use_means, tables[owners[m]], tr0, tc0, bits, mask, poses[m, 0],
-            poses[m, 1], poses[m, 2], bx, by, ux, uy, inv, res, k, null_d2, free_check,
-            match_sigma)
+            pool, means, use_means, tables[owners[m]], mean_tables[owners[m]], tr0, tc0, bits,
+            mask, poses[m, 0], poses[m, 1], poses[m, 2], bx, by, ux, uy, inv, res, k, null_d2,
+            free_check, match_sigma)
 
 
 @numba.njit(cache=True)
-def score_kernel_serial(pool, means, use_means, tables, tr0, tc0, bits, owners, poses, bx, by,
-                        ux, uy, inv, res, k, null_d2, free_check, match_sigma, out_d2,
-                        out_matched, out_score):  # pragma: no cover (jit)
+def score_kernel_serial(pool, means, use_means, tables, mean_tables, tr0, tc0, bits, owners,
+                        poses, bx, by, ux, uy, inv, res, k, null_d2, free_check, match_sigma,
+                        out_d2, out_matched, out_score):  # pragma: no cover (jit)
     """:func:`score_kernel` on one thread, for small batches."""
     mask = (1 << bits) - 1
     for m in range(poses.shape[0]):
         out_d2[m], out_matched[m], out_score[m] = _score_one(
-            pool, means, use_means, tables[owners[m]], tr0, tc0, bits, mask, poses[m, 0],
-            poses[m, 1], poses[m, 2], bx, by, ux, uy, inv, res, k, null_d2, free_check,
-            match_sigma)
+            pool, means, use_means, tables[owners[m]], mean_tables[owners[m]], tr0, tc0, bits,
+            mask, poses[m, 0], poses[m, 1], poses[m, 2], bx, by, ux, uy, inv, res, k, null_d2,
+            free_check, match_sigma)
 
 
 @numba.njit(inline="always")
@@ -178,10 +183,10 @@ def _scan_bound(ncost, penalty):
 
 
 @numba.njit(cache=True, parallel=True)
-def hill_climb_kernel(pool, means, use_means, tables, tr0, tc0, bits, starts, bx, by, ux, uy,
-                      inv, res, k, null_d2, free_check, match_sigma, score_mode, poll_best,
-                      step_xy, step_t, refinements, centres, prior, out, out_d2, out_matched,
-                      out_evals):  # pragma: no cover (jit)
+def hill_climb_kernel(pool, means, use_means, tables, mean_tables, tr0, tc0, bits, starts, bx, by,
+                      ux, uy, inv, res, k, null_d2, free_check, match_sigma, score_mode,
+                      poll_best, step_xy, step_t, refinements, centres, prior, out, out_d2,
+                      out_matched, out_evals):  # pragma: no cover (jit)
     """gmapping's ``ScanMatcher::optimize``, a compass search: from each start, try the moves
     ±x, ±y, ±theta of the current step and take the best that lowers the cost
     (``poll_best``, gmapping), or the first that does, polling from the last successful move
@@ -196,13 +201,13 @@ def hill_climb_kernel(pool, means, use_means, tables, tr0, tc0, bits, starts, bx
     (docs/rbpf.md, "Speed (session 9)")."""
     mask = (1 << bits) - 1
     for p in numba.prange(starts.shape[0]):
-        table = tables[p]
+        table, mean_table = tables[p], mean_tables[p]
         x, y, t = starts[p, 0], starts[p, 1], starts[p, 2]
         gx, gy, gt = centres[p, 0], centres[p, 1], centres[p, 2]
         gc, gs = np.cos(gt), np.sin(gt)
-        scan, matched, score = _score_one(pool, means, use_means, table, tr0, tc0, bits, mask,
-                                          x, y, t, bx, by, ux, uy, inv, res, k, null_d2,
-                                          free_check, match_sigma)
+        scan, matched, score = _score_one(pool, means, use_means, table, mean_table, tr0, tc0,
+                                          bits, mask, x, y, t, bx, by, ux, uy, inv, res, k,
+                                          null_d2, free_check, match_sigma)
         ex, ey = gc * (x - gx) + gs * (y - gy), -gs * (x - gx) + gc * (y - gy)
         et = (t - gt + np.pi) % (2 * np.pi) - np.pi
         best = _climb_cost(scan, score, score_mode) + (
@@ -227,9 +232,9 @@ def hill_climb_kernel(pool, means, use_means, tables, tr0, tc0, bits, starts, bx
                 # A move is taken only if its cost beats ncost; the distance score's sum of
                 # d² can stop once it is that high (the gmapping score only ever falls).
                 bound = _scan_bound(ncost, penalty) if score_mode == 0 else np.inf
-                v, mt, sc = _score_one(pool, means, use_means, table, tr0, tc0, bits, mask, cx,
-                                       cy, ct, bx, by, ux, uy, inv, res, k, null_d2,
-                                       free_check, match_sigma, bound)
+                v, mt, sc = _score_one(pool, means, use_means, table, mean_table, tr0, tc0,
+                                       bits, mask, cx, cy, ct, bx, by, ux, uy, inv, res, k,
+                                       null_d2, free_check, match_sigma, bound)
                 total = _climb_cost(v, sc, score_mode) + penalty
                 evals += 1
                 if total < ncost:
@@ -330,7 +335,8 @@ class ScanModel:
 
     def _args(self):
         m = self.maps
-        return m.pool, m.means, m.hit_means, m.tables, m.tile_row0, m.tile_col0, m.bits
+        return (m.pool, m.means, m.hit_means, m.tables, m.mean_tables, m.tile_row0,
+                m.tile_col0, m.bits)
 
     def log_likelihood(self, poses: np.ndarray, owners: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
         """``log p(z | m_owner, x)`` of each pose, and its number of matched beams.

@@ -10,9 +10,13 @@ map parts between particles through a tree; tiles are the array-friendly form of
 
 With ``hit_means`` each cell also keeps the running mean of the hit end points that fell
 into it, as gmapping's ``PointAccumulator`` does (its likelihood measures the distance to that
-mean, not to the cell centre, so the map resolves walls below the cell size): ``means[t, i,
+mean, not to the cell centre, so the map resolves walls below the cell size): ``means[u, i,
 j]`` holds the mean's offset from the cell centre in cells (x, y, in units of
-``1 / MEAN_SCALE``) and the hit count, as int16: 6 bytes per cell.
+``1 / MEAN_SCALE``) and the hit count, as int16: 6 bytes per cell. The means live in tiles
+of their own, shared and copied on write like the log-odds tiles (``mean_tables``,
+``mean_refcount``), because most tiles a scan crosses get free space only: a copy for a
+free-space write copies the 4-byte log-odds, and only a hit copies the means too (edmonton
+at 50 m: 41 of the 257 tiles a scan crosses hold a hit end).
 
 Cells follow the world lattice of :mod:`toolkit.grid.spec` (cell ``floor(v / resolution)``,
 rows are y), tile ``(row >> log2 T, col >> log2 T)``, and beams are traced with the line model
@@ -31,6 +35,12 @@ from toolkit.grid.logodds import LogOddsGrid
 from toolkit.grid.spec import GridSpec
 
 _RECIP = raycast.reciprocal_table()
+#: Address space of the tile pool allocated up front, bytes. ``np.zeros`` of that size is
+#: mapped without being touched: the OS backs a page at its first write, and free slots are
+#: reused lowest first, so the reserve costs no memory until the tiles are used. Growing the
+#: pool instead copies it, with the old and the new pool held at once (edmonton at 50 m:
+#: peak 925 MiB and 14.8 s from 256 slots, 744 MiB and 12.5 s from 131,072; docs/rbpf.md).
+POOL_RESERVE_BYTES = 1 << 30
 #: Spare tiles kept around the area the particles can reach when the tables grow.
 TABLE_MARGIN = 4
 #: Hit counts stop here, so the running mean of a cell's hits forgets very old ones slowly.
@@ -60,24 +70,21 @@ def _copy_slot(a, src, dst):
 
 
 @numba.njit
-def _own_tile(pool, means, use_means, refcount, table, ti, tj, free, nf):
-    """Pool slot of tile ``(ti, tj)`` of one particle, made private first (copy-on-write):
-    an unknown tile gets a fresh zero tile, a shared one (``refcount > 1``) a copy."""
+def _own_tile(pool, refcount, table, ti, tj, free, nf):
+    """Pool slot of tile ``(ti, tj)`` of one particle's ``table`` into ``pool`` (log-odds or
+    means), made private first (copy-on-write): an unknown tile gets a fresh zero tile, a
+    shared one (``refcount > 1``) a copy; returns ``(slot, nf)``."""
     t = table[ti, tj]
     if t < 0:
         nf -= 1
         t = free[nf]
-        pool[t, :, :] = 0.0
-        if use_means:
-            means[t] = 0.0
+        pool[t] = 0
         refcount[t] = 1
         table[ti, tj] = t
     elif refcount[t] > 1:
         nf -= 1
         s = free[nf]
         _copy_slot(pool, t, s)
-        if use_means:
-            _copy_slot(means, t, s)
         refcount[t] -= 1
         refcount[s] = 1
         table[ti, tj] = s
@@ -115,10 +122,12 @@ def _walk(rs, cs, r, c, recip):
 
 
 @numba.njit(cache=True)
-def own_tiles_kernel(pool, means, use_means, refcount, tables, tr0, tc0, bits, free, nf, start,
-                     stop, poses, lx, ly, inv, recip):  # pragma: no cover (jit)
-    """Make private (:func:`_own_tile`) every tile that the scan's beams from the poses of
-    particles ``start .. stop - 1`` will write, without writing: the serial half of
+def own_tiles_kernel(pool, refcount, tables, free, nf, means, mean_refcount, mean_tables, mfree,
+                     nmf, use_means, tr0, tc0, bits, start, stop, poses, lx, ly, hit, inv,
+                     recip):  # pragma: no cover (jit)
+    """Make private (:func:`_own_tile`) every log-odds tile that the scan's beams from the
+    poses of particles ``start .. stop - 1`` will write and, with ``use_means``, the means
+    tile of every hit's end cell, without writing: the serial half of
     :meth:`TileMaps.integrate`.
 
     A beam's cells are the fixed-point walk of :mod:`toolkit.grid.raycast` (major axis ``k =
@@ -126,19 +135,21 @@ def own_tiles_kernel(pool, means, use_means, refcount, tables, tr0, tc0, bits, f
     stays in one tile, the minor offset moves monotonically by at most one per step, so the
     tiles the run touches are those from its first minor cell's to its last's: exactly the
     walk's tiles, found in ``a / T`` steps instead of ``a``. Stops before a particle whose
-    scan could need more tiles than are free; returns ``(next particle, nf)``.
+    scan could need more tiles than are free in either pool; returns ``(next particle, nf,
+    nmf)``.
     """
     b = lx.shape[0]
     rows = np.empty(b, np.int64)
     cols = np.empty(b, np.int64)
     ex = np.empty(b)
     ey = np.empty(b)
+    hits = np.count_nonzero(hit) if use_means else 0
     for p in range(start, stop):
         rs, cs, rmin, rmax, cmin, cmax = _scan_cells(poses, p, lx, ly, inv, rows, cols, ex, ey)
         need = ((rmax >> bits) - (rmin >> bits) + 1) * ((cmax >> bits) - (cmin >> bits) + 1)
-        if need > nf:
-            return p, nf
-        table = tables[p]
+        if need > nf or min(need, hits) > nmf:
+            return p, nf, nmf
+        table, mean_table = tables[p], mean_tables[p]
         for j in range(b):
             sr, sc, steep, a, slope = _walk(rs, cs, rows[j], cols[j], recip)
             v0, s_maj = (rs, sr) if steep else (cs, sc)
@@ -161,13 +172,14 @@ def own_tiles_kernel(pool, means, use_means, refcount, tables, tr0, tc0, bits, f
                     if ti < 0 or tj < 0 or ti >= table.shape[0] or tj >= table.shape[1]:
                         raise IndexError("beam leaves the tile table (cover() too small)")
                     if not _owned(refcount, table, ti, tj):
-                        _, nf = _own_tile(pool, means, use_means, refcount, table, ti, tj, free,
-                                          nf)
+                        _, nf = _own_tile(pool, refcount, table, ti, tj, free, nf)
                 k0 = k1 + 1
             ti, tj = (rows[j] >> bits) - tr0, (cols[j] >> bits) - tc0  # the end cell, to be sure
             if not _owned(refcount, table, ti, tj):
-                _, nf = _own_tile(pool, means, use_means, refcount, table, ti, tj, free, nf)
-    return stop, nf
+                _, nf = _own_tile(pool, refcount, table, ti, tj, free, nf)
+            if use_means and hit[j] and not _owned(mean_refcount, mean_table, ti, tj):
+                _, nmf = _own_tile(means, mean_refcount, mean_table, ti, tj, mfree, nmf)
+    return stop, nf, nmf
 
 
 @numba.njit(inline="always")
@@ -184,17 +196,17 @@ def _writable(refcount, table, tr0, tc0, bits, r, c, cur_i, cur_j, t):
 
 
 @numba.njit(cache=True, parallel=True)
-def write_scan_kernel(pool, means, use_means, refcount, tables, tr0, tc0, bits, start, stop,
-                      poses, lx, ly, hit, inv, recip, l_occ, l_free, lo, hi,
-                      unowned):  # pragma: no cover (jit)
+def write_scan_kernel(pool, refcount, tables, means, mean_refcount, mean_tables, use_means, tr0,
+                      tc0, bits, start, stop, poses, lx, ly, hit, inv, recip, l_occ, l_free, lo,
+                      hi, unowned):  # pragma: no cover (jit)
     """Trace one scan from the pose of every particle ``start .. stop - 1`` into its map, in
     parallel over the particles: the tiles were made private by :func:`own_tiles_kernel`, so
     no two particles write the same tile. ``poses`` (N, 3), ``lx, ly, hit`` (B,) the beam end
     points (robot frame) and hit flags. A beam's walk (major axis ``k = 0 .. a``) updates its
     ``a`` free cells, then its end cell (the walk lands on it exactly), free or, for a hit,
     occupied; with ``use_means`` a hit also updates the running mean of its end cell's hits.
-    ``unowned[p]`` is set where particle ``p`` met a tile that is not its own (a bug:
-    :meth:`TileMaps.integrate` raises)."""
+    ``unowned[p]`` is set where particle ``p`` met a log-odds or means tile that is not its
+    own (a bug: :meth:`TileMaps.integrate` raises)."""
     mask = (1 << bits) - 1
     b = lx.shape[0]
     for p in numba.prange(start, stop):
@@ -234,7 +246,11 @@ def write_scan_kernel(pool, means, use_means, refcount, tables, tr0, tc0, bits, 
             v = pool[t, r & mask, cc & mask] + (l_occ if hit[j] else l_free)
             pool[t, r & mask, cc & mask] = min(max(v, lo), hi)
             if use_means and hit[j]:
-                cell = means[t, r & mask, cc & mask]
+                u = mean_tables[p, cur_i, cur_j]
+                if u < 0 or mean_refcount[u] != 1:
+                    unowned[p] = True
+                    continue
+                cell = means[u, r & mask, cc & mask]
                 count = min(np.int64(cell[2]) + 1, MAX_HITS)
                 mx, my = cell[0] * MEAN_UNIT, cell[1] * MEAN_UNIT
                 mx += (min(max(ex[j] - cc - 0.5, -0.5), 0.5) - mx) / count
@@ -244,8 +260,66 @@ def write_scan_kernel(pool, means, use_means, refcount, tables, tr0, tc0, bits, 
                 cell[2] = np.int16(count)
 
 
+class SlotPool:
+    """Tiles of one kind (log-odds or hit means) shared between particles by reference.
+
+    ``data[u]`` is slot ``u``'s tile, ``refcount[u]`` the references to it, ``tables[i, a,
+    b]`` the slot of particle ``i``'s tile ``(a, b)`` (-1: none), ``free[:n_free]`` the
+    unreferenced slots, the lowest last (taken first).
+    """
+
+    def __init__(self, n: int, tile_shape: tuple[int, ...], dtype: type, capacity: int):
+        self.data = np.zeros((capacity,) + tile_shape, dtype)
+        self.refcount = np.zeros(capacity, np.int32)
+        self.tables = np.full((n, 1, 1), -1, np.int32)
+        self.free = np.arange(capacity - 1, -1, -1, dtype=np.int64)
+        self.n_free = capacity
+
+    @property
+    def tile_bytes(self) -> int:
+        """Bytes of one tile."""
+        return self.data[0].nbytes
+
+    def grow(self, extra: int) -> None:
+        """At least ``extra`` more slots (the pool doubles at least)."""
+        cap = len(self.data)
+        new_cap = max(2 * cap, cap + extra)
+        data = np.zeros((new_cap,) + self.data.shape[1:], self.data.dtype)
+        data[:cap] = self.data
+        self.data = data
+        self.refcount = np.concatenate([self.refcount, np.zeros(new_cap - cap, np.int32)])
+        self.refresh_free()
+
+    def refresh_free(self) -> None:
+        """Rebuild the free list from the reference counts."""
+        self.free = np.flatnonzero(self.refcount == 0)[::-1].astype(np.int64)
+        self.n_free = len(self.free)
+
+    def refresh_refcounts(self) -> None:
+        """Recount the references to every slot and rebuild the free list."""
+        used = self.tables[self.tables >= 0]
+        self.refcount = np.bincount(used, minlength=len(self.data)).astype(np.int32)
+        self.refresh_free()
+
+    def widen(self, shape: tuple[int, int], a: int, b: int) -> None:
+        """Tables of ``shape`` (rows, cols) holding the old ones at offset ``(a, b)``."""
+        _, h, w = self.tables.shape
+        tables = np.full((len(self.tables),) + shape, -1, np.int32)
+        tables[:, a:a + h, b:b + w] = self.tables
+        self.tables = tables
+
+    def distinct(self) -> int:
+        """Slots referenced by at least one particle."""
+        return int(np.count_nonzero(self.refcount))
+
+    def referenced(self) -> int:
+        """References over all particles (what N unshared maps would hold)."""
+        return int(np.count_nonzero(self.tables >= 0))
+
+
 class TileMaps:
-    """The maps of N particles: one tile pool, one table of tile references per particle.
+    """The maps of N particles: a :class:`SlotPool` of log-odds tiles (``cells``) and, with
+    ``hit_means``, one of mean-hit tiles (``hits``).
 
     Parameters
     ----------
@@ -258,26 +332,34 @@ class TileMaps:
     l_occ, l_free, l_clamp : float
         Log-odds update and clamping (see :class:`toolkit.grid.logodds.LogOddsGrid`).
     hit_means : bool
-        Keep each cell's mean hit point (gmapping); 6 more bytes per cell.
+        Keep each cell's mean hit point (gmapping); 6 more bytes per cell of a tile with a hit.
+    capacity : int, optional
+        Slots of each pool allocated up front (default: :data:`POOL_RESERVE_BYTES` worth);
+        a pool doubles when they run out.
     """
 
     def __init__(self, n: int, resolution: float, tile_size: int = 32, l_occ: float = 0.85,
-                 l_free: float = -0.4, l_clamp: float = 5.0, capacity: int = 256,
+                 l_free: float = -0.4, l_clamp: float = 5.0, capacity: int | None = None,
                  hit_means: bool = False):
         if tile_size & (tile_size - 1):
             raise ValueError("tile_size must be a power of two")
         self.resolution, self.tile_size = resolution, tile_size
         self.bits = tile_size.bit_length() - 1
         self.l_occ, self.l_free, self.l_clamp = l_occ, l_free, l_clamp
-        self.pool = np.zeros((capacity, tile_size, tile_size), np.float32)
         self.hit_means = hit_means
-        self.means = np.zeros((capacity if hit_means else 1, tile_size, tile_size, 3),
-                              np.int16)
-        self.refcount = np.zeros(capacity, np.int32)
-        self.tables = np.full((n, 1, 1), -1, np.int32)
+        area = tile_size * tile_size
+        self.cells = SlotPool(n, (tile_size, tile_size), np.float32,
+                              capacity or POOL_RESERVE_BYTES // (4 * area))
+        self.hits = SlotPool(n, (tile_size, tile_size, 3), np.int16,
+                             (capacity or POOL_RESERVE_BYTES // (6 * area)) if hit_means else 1)
         self.tile_row0 = self.tile_col0 = 0
-        self._free = np.arange(capacity - 1, -1, -1, dtype=np.int64)
-        self._n_free = capacity
+
+    # The arrays the kernels take.
+    pool = property(lambda self: self.cells.data, doc="Log-odds tiles (slots, T, T) float32.")
+    refcount = property(lambda self: self.cells.refcount, doc="References per log-odds slot.")
+    tables = property(lambda self: self.cells.tables, doc="Log-odds slots (N, rows, cols).")
+    means = property(lambda self: self.hits.data, doc="Mean-hit tiles (slots, T, T, 3) int16.")
+    mean_tables = property(lambda self: self.hits.tables, doc="Mean-hit slots (N, rows, cols).")
 
     @property
     def n(self) -> int:
@@ -300,27 +382,9 @@ class TileMaps:
         c0 = min(self.tile_col0, c_lo - TABLE_MARGIN)
         r1 = max(self.tile_row0 + h, r_hi + 1 + TABLE_MARGIN)
         c1 = max(self.tile_col0 + w, c_hi + 1 + TABLE_MARGIN)
-        tables = np.full((self.n, r1 - r0, c1 - c0), -1, np.int32)
-        a, b = self.tile_row0 - r0, self.tile_col0 - c0
-        tables[:, a:a + h, b:b + w] = self.tables
-        self.tables, self.tile_row0, self.tile_col0 = tables, r0, c0
-
-    def _grow_pool(self, extra: int) -> None:
-        cap = len(self.pool)
-        new_cap = max(2 * cap, cap + extra)
-        pool = np.zeros((new_cap, self.tile_size, self.tile_size), np.float32)
-        pool[:cap] = self.pool
-        self.pool = pool
-        if self.hit_means:
-            means = np.zeros((new_cap,) + self.means.shape[1:], np.int16)
-            means[:cap] = self.means
-            self.means = means
-        self.refcount = np.concatenate([self.refcount, np.zeros(new_cap - cap, np.int32)])
-        self._refresh_free()
-
-    def _refresh_free(self) -> None:
-        self._free = np.flatnonzero(self.refcount == 0)[::-1].astype(np.int64)
-        self._n_free = len(self._free)
+        for pool in (self.cells, self.hits):
+            pool.widen((r1 - r0, c1 - c0), self.tile_row0 - r0, self.tile_col0 - c0)
+        self.tile_row0, self.tile_col0 = r0, c0
 
     def integrate(self, poses: np.ndarray, local: np.ndarray, hit: np.ndarray,
                   only: int | None = None) -> None:
@@ -346,40 +410,56 @@ class TileMaps:
         hit = np.ascontiguousarray(hit, dtype=np.bool_)
         first, stop = (0, self.n) if only is None else (only, only + 1)
         start = first
+        cells, hits = self.cells, self.hits
         while start < stop:  # serial: copy-on-write of every tile the scan will write
-            start, nf = own_tiles_kernel(
-                self.pool, self.means, self.hit_means, self.refcount, self.tables,
-                self.tile_row0, self.tile_col0, self.bits, self._free, self._n_free, start,
-                stop, poses, lx, ly, 1.0 / self.resolution, _RECIP)
-            self._n_free = nf
-            if start < stop:
-                self._grow_pool(self.tables[0].size)
+            start, cells.n_free, hits.n_free = own_tiles_kernel(
+                cells.data, cells.refcount, cells.tables, cells.free, cells.n_free, hits.data,
+                hits.refcount, hits.tables, hits.free, hits.n_free, self.hit_means,
+                self.tile_row0, self.tile_col0, self.bits, start, stop, poses, lx, ly, hit,
+                1.0 / self.resolution, _RECIP)
+            if start < stop:  # a table's size is more than one particle's scan can need
+                for pool in (cells, hits) if self.hit_means else (cells,):
+                    if pool.n_free < self.tables[0].size:
+                        pool.grow(self.tables[0].size)
         unowned = np.zeros(self.n, np.bool_)
-        write_scan_kernel(self.pool, self.means, self.hit_means, self.refcount, self.tables,
-                          self.tile_row0, self.tile_col0, self.bits, first, stop, poses, lx, ly,
-                          hit, 1.0 / self.resolution, _RECIP, self.l_occ, self.l_free,
-                          -self.l_clamp, self.l_clamp, unowned)
+        write_scan_kernel(cells.data, cells.refcount, cells.tables, hits.data, hits.refcount,
+                          hits.tables, self.hit_means, self.tile_row0, self.tile_col0,
+                          self.bits, first, stop, poses, lx, ly, hit, 1.0 / self.resolution,
+                          _RECIP, self.l_occ, self.l_free, -self.l_clamp, self.l_clamp,
+                          unowned)
         if unowned.any():
             raise RuntimeError(f"particles {np.flatnonzero(unowned)} met a tile they do not own")
 
     def resample(self, indices: np.ndarray) -> None:
         """Particle ``i`` takes the map of particle ``indices[i]``: references are copied."""
-        self.tables = self.tables[np.asarray(indices)]
+        for pool in (self.cells, self.hits):
+            pool.tables = pool.tables[np.asarray(indices)]
         self.refresh_refcounts()
 
     def refresh_refcounts(self) -> None:
-        """Recount the references to every pool slot and rebuild the free list."""
-        used = self.tables[self.tables >= 0]
-        self.refcount = np.bincount(used, minlength=len(self.pool)).astype(np.int32)
-        self._refresh_free()
+        """Recount the references to every slot of both pools and rebuild the free lists."""
+        self.cells.refresh_refcounts()
+        if self.hit_means:
+            self.hits.refresh_refcounts()
 
     def distinct_tiles(self) -> int:
-        """Pool tiles referenced by at least one particle."""
-        return int(np.count_nonzero(self.refcount))
+        """Log-odds tiles referenced by at least one particle."""
+        return self.cells.distinct()
 
     def referenced_tiles(self) -> int:
-        """Tile references over all particles (what N unshared maps would hold)."""
-        return int(np.count_nonzero(self.tables >= 0))
+        """Log-odds tile references over all particles (what N unshared maps would hold)."""
+        return self.cells.referenced()
+
+    def held_bytes(self) -> int:
+        """Bytes of the tiles held (log-odds and means), each shared tile counted once."""
+        return sum(p.distinct() * p.tile_bytes for p in self._pools())
+
+    def unshared_bytes(self) -> int:
+        """Bytes that N unshared maps of the same tiles would hold."""
+        return sum(p.referenced() * p.tile_bytes for p in self._pools())
+
+    def _pools(self) -> tuple[SlotPool, ...]:
+        return (self.cells, self.hits) if self.hit_means else (self.cells,)
 
     def occupied_points(self, i: int, center_xy: np.ndarray, radius: float) -> np.ndarray:
         """Particle ``i``'s occupied cells (log-odds > 0) within the square of half-width
@@ -388,7 +468,7 @@ class TileMaps:
         inv = 1.0 / self.resolution
         (cx, cy), r = np.asarray(center_xy, dtype=float), float(radius)
         return occupied_kernel(self.pool, self.means, self.hit_means, self.tables[i],
-                               self.tile_row0, self.tile_col0,
+                               self.mean_tables[i], self.tile_row0, self.tile_col0,
                                self.bits, int(np.floor((cy - r) * inv)),
                                int(np.floor((cy + r) * inv)), int(np.floor((cx - r) * inv)),
                                int(np.floor((cx + r) * inv)), self.resolution, 0.0)
@@ -408,8 +488,8 @@ class TileMaps:
 
 
 @numba.njit(cache=True)
-def occupied_kernel(pool, means, use_means, table, tr0, tc0, bits, r_lo, r_hi, c_lo, c_hi, res,
-                    threshold):  # pragma: no cover (jit)
+def occupied_kernel(pool, means, use_means, table, mean_table, tr0, tc0, bits, r_lo, r_hi, c_lo,
+                    c_hi, res, threshold):  # pragma: no cover (jit)
     """Centres (or, with ``use_means``, mean hit points) (K, 2) of the cells of one particle's
     map with log-odds above ``threshold`` in rows ``r_lo .. r_hi``, columns ``c_lo .. c_hi``
     (inclusive, world cells)."""
@@ -426,7 +506,7 @@ def occupied_kernel(pool, means, use_means, table, tr0, tc0, bits, r_lo, r_hi, c
     k = 0
     for ti in range(ti_lo, ti_hi + 1):
         for tj in range(tj_lo, tj_hi + 1):
-            t = table[ti, tj]
+            t, u = table[ti, tj], mean_table[ti, tj]
             if t < 0:
                 continue
             row0, col0 = (ti + tr0) << bits, (tj + tc0) << bits
@@ -439,8 +519,8 @@ def occupied_kernel(pool, means, use_means, table, tr0, tc0, bits, r_lo, r_hi, c
                     if cc < c_lo or cc > c_hi or pool[t, i, j] <= threshold:
                         continue
                     mx = my = 0.0
-                    if use_means:
-                        mx, my = means[t, i, j, 0] * MEAN_UNIT, means[t, i, j, 1] * MEAN_UNIT
+                    if use_means and u >= 0:
+                        mx, my = means[u, i, j, 0] * MEAN_UNIT, means[u, i, j, 1] * MEAN_UNIT
                     out[k, 0], out[k, 1] = (cc + 0.5 + mx) * res, (r + 0.5 + my) * res
                     k += 1
     return out[:k]
