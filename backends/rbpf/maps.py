@@ -14,9 +14,9 @@ mean, not to the cell centre, so the map resolves walls below the cell size): ``
 j]`` holds the mean's offset from the cell centre in cells (x, y, in units of
 ``1 / MEAN_SCALE``) and the hit count, as int16: 6 bytes per cell. The means live in tiles
 of their own, shared and copied on write like the log-odds tiles (``mean_tables``,
-``mean_refcount``), because most tiles a scan crosses get free space only: a copy for a
-free-space write copies the 4-byte log-odds, and only a hit copies the means too (edmonton
-at 50 m: 41 of the 257 tiles a scan crosses hold a hit end).
+``mean_refcount``), because most tiles a scan crosses get free space only: a free-space
+write copies the tile's 4 bytes per cell of log-odds, and only a hit copies its means too
+(edmonton at 50 m: 41 of the 257 tiles a scan crosses hold a hit end).
 
 Cells follow the world lattice of :mod:`toolkit.grid.spec` (cell ``floor(v / resolution)``,
 rows are y), tile ``(row >> log2 T, col >> log2 T)``, and beams are traced with the line model
@@ -35,11 +35,12 @@ from toolkit.grid.logodds import LogOddsGrid
 from toolkit.grid.spec import GridSpec
 
 _RECIP = raycast.reciprocal_table()
-#: Address space of the tile pool allocated up front, bytes. ``np.zeros`` of that size is
-#: mapped without being touched: the OS backs a page at its first write, and free slots are
-#: reused lowest first, so the reserve costs no memory until the tiles are used. Growing the
-#: pool instead copies it, with the old and the new pool held at once (edmonton at 50 m:
-#: peak 925 MiB and 14.8 s from 256 slots, 744 MiB and 12.5 s from 131,072; docs/rbpf.md).
+#: Address space allocated up front for each tile pool (log-odds, means), bytes. ``np.zeros``
+#: of that size is mapped without being touched: the OS backs a page at its first write, and
+#: free slots are reused lowest first, so the reserve costs no memory until the tiles are
+#: used. Growing a pool instead copies it, with the old and the new pool held at once
+#: (edmonton at 50 m, one pool then: peak 925 MiB and 14.8 s from 256 slots, 744 MiB and
+#: 12.5 s from 131,072; docs/rbpf.md).
 POOL_RESERVE_BYTES = 1 << 30
 #: Spare tiles kept around the area the particles can reach when the tables grow.
 TABLE_MARGIN = 4
