@@ -325,6 +325,19 @@ def test_free_space_copies_log_odds_tiles_and_hits_copy_mean_tiles():
     assert maps.unshared_bytes() == maps.held_bytes()  # nothing is shared any more
 
 
+def test_reused_slots_start_from_zero():
+    local, hit = _scan()
+    maps = TileMaps(2, 0.05, tile_size=16, hit_means=True)
+    maps.integrate(np.zeros((2, 3)), local, hit, only=1)
+    maps.resample(np.zeros(2, int))  # particle 1's tiles are free again, and taken first
+    maps.integrate(np.zeros((2, 3)), local, hit, only=0)
+    fresh = TileMaps(1, 0.05, tile_size=16, hit_means=True)
+    fresh.integrate(np.zeros((1, 3)), local, hit)
+    assert maps.grid(0).log_odds.sum() == pytest.approx(fresh.grid(0).log_odds.sum(), rel=1e-6)
+    box = (np.zeros(2), 3.0)
+    np.testing.assert_array_equal(maps.occupied_points(0, *box), fresh.occupied_points(0, *box))
+
+
 def test_writing_a_shared_tile_is_flagged_and_leaves_it_unchanged():
     from backends.rbpf import maps as tile_maps
     local, hit = _scan()

@@ -62,35 +62,37 @@ def _owned(refcount, table, ti, tj):
 
 
 @numba.njit
-def _copy_slot(a, src, dst):
-    """``a[dst] = a[src]`` for a C-contiguous pool ``a``, as one flat loop (a third of the
-    time of the slice assignment on a tile out of cache)."""
-    s, d = a[src].reshape(-1), a[dst].reshape(-1)
-    for j in range(s.shape[0]):
-        d[j] = s[j]
-
-
-@numba.njit
-def _own_tile(pool, refcount, table, ti, tj, free, nf):
-    """Pool slot of tile ``(ti, tj)`` of one particle's ``table`` into ``pool`` (log-odds or
-    means), made private first (copy-on-write): an unknown tile gets a fresh zero tile, a
-    shared one (``refcount > 1``) a copy; returns ``(slot, nf)``."""
+def _own_tile(refcount, table, ti, tj, free, nf, sources):
+    """Make tile ``(ti, tj)`` of one particle's ``table`` private (copy-on-write): an unknown
+    tile gets a fresh slot to be zeroed, a shared one (``refcount > 1``) a fresh slot to be
+    copied from the shared one. Only the references change here; the slot taken is
+    ``free[nf - 1]``, and ``sources[nf - 1]`` records what to fill it from (-1: zeros) for
+    :func:`fill_slots_kernel`. Returns the new ``nf``."""
     t = table[ti, tj]
-    if t < 0:
-        nf -= 1
-        t = free[nf]
-        pool[t] = 0
-        refcount[t] = 1
-        table[ti, tj] = t
-    elif refcount[t] > 1:
-        nf -= 1
-        s = free[nf]
-        _copy_slot(pool, t, s)
+    if t >= 0 and refcount[t] == 1:
+        return nf
+    nf -= 1
+    sources[nf] = t
+    if t >= 0:
         refcount[t] -= 1
-        refcount[s] = 1
-        table[ti, tj] = s
-        t = s
-    return t, nf
+    refcount[free[nf]] = 1
+    table[ti, tj] = free[nf]
+    return nf
+
+
+@numba.njit(cache=True, parallel=True)
+def fill_slots_kernel(data, free, sources, lo, hi):  # pragma: no cover (jit)
+    """Fill the slots ``free[lo:hi]`` that :func:`_own_tile` took, in parallel: zeros where
+    ``sources`` is -1, else a copy of slot ``sources[i]``. The slots are distinct and free
+    before, and every source is still referenced, so no slot is both read and written."""
+    for i in numba.prange(lo, hi):
+        d = data[free[i]].reshape(-1)
+        if sources[i] < 0:
+            d[:] = 0
+        else:
+            src = data[sources[i]].reshape(-1)
+            for j in range(d.shape[0]):
+                d[j] = src[j]
 
 
 @numba.njit(inline="always")
@@ -123,13 +125,13 @@ def _walk(rs, cs, r, c, recip):
 
 
 @numba.njit(cache=True)
-def own_tiles_kernel(pool, refcount, tables, free, nf, means, mean_refcount, mean_tables, mfree,
-                     nmf, use_means, tr0, tc0, bits, start, stop, poses, lx, ly, hit, inv,
+def own_tiles_kernel(refcount, tables, free, nf, sources, mean_refcount, mean_tables, mfree, nmf,
+                     msources, use_means, tr0, tc0, bits, start, stop, poses, lx, ly, hit, inv,
                      recip):  # pragma: no cover (jit)
     """Make private (:func:`_own_tile`) every log-odds tile that the scan's beams from the
     poses of particles ``start .. stop - 1`` will write and, with ``use_means``, the means
     tile of every hit's end cell, without writing: the serial half of
-    :meth:`TileMaps.integrate`.
+    :meth:`TileMaps.integrate` (the slots it takes are filled after it, in parallel).
 
     A beam's cells are the fixed-point walk of :mod:`toolkit.grid.raycast` (major axis ``k =
     0 .. a``, minor offset ``(2**31 + k S) >> 32``). Within a run of ``k`` whose major cell
@@ -173,13 +175,13 @@ def own_tiles_kernel(pool, refcount, tables, free, nf, means, mean_refcount, mea
                     if ti < 0 or tj < 0 or ti >= table.shape[0] or tj >= table.shape[1]:
                         raise IndexError("beam leaves the tile table (cover() too small)")
                     if not _owned(refcount, table, ti, tj):
-                        _, nf = _own_tile(pool, refcount, table, ti, tj, free, nf)
+                        nf = _own_tile(refcount, table, ti, tj, free, nf, sources)
                 k0 = k1 + 1
             ti, tj = (rows[j] >> bits) - tr0, (cols[j] >> bits) - tc0  # the end cell, to be sure
             if not _owned(refcount, table, ti, tj):
-                _, nf = _own_tile(pool, refcount, table, ti, tj, free, nf)
+                nf = _own_tile(refcount, table, ti, tj, free, nf, sources)
             if use_means and hit[j] and not _owned(mean_refcount, mean_table, ti, tj):
-                _, nmf = _own_tile(means, mean_refcount, mean_table, ti, tj, mfree, nmf)
+                nmf = _own_tile(mean_refcount, mean_table, ti, tj, mfree, nmf, msources)
     return stop, nf, nmf
 
 
@@ -266,7 +268,8 @@ class SlotPool:
 
     ``data[u]`` is slot ``u``'s tile, ``refcount[u]`` the references to it, ``tables[i, a,
     b]`` the slot of particle ``i``'s tile ``(a, b)`` (-1: none), ``free[:n_free]`` the
-    unreferenced slots, the lowest last (taken first).
+    unreferenced slots, the lowest last (taken first), and ``sources[k]`` what the slot
+    ``free[k]`` is to be filled from once taken (:func:`_own_tile`).
     """
 
     def __init__(self, n: int, tile_shape: tuple[int, ...], dtype: type, capacity: int):
@@ -275,6 +278,7 @@ class SlotPool:
         self.tables = np.full((n, 1, 1), -1, np.int32)
         self.free = np.arange(capacity - 1, -1, -1, dtype=np.int64)
         self.n_free = capacity
+        self.sources = np.empty(capacity, np.int64)
 
     @property
     def tile_bytes(self) -> int:
@@ -295,6 +299,8 @@ class SlotPool:
         """Rebuild the free list from the reference counts."""
         self.free = np.flatnonzero(self.refcount == 0)[::-1].astype(np.int64)
         self.n_free = len(self.free)
+        if len(self.sources) < self.n_free:
+            self.sources = np.empty(len(self.data), np.int64)
 
     def refresh_refcounts(self) -> None:
         """Recount the references to every slot and rebuild the free list."""
@@ -413,11 +419,14 @@ class TileMaps:
         start = first
         cells, hits = self.cells, self.hits
         while start < stop:  # serial: copy-on-write of every tile the scan will write
+            before = cells.n_free, hits.n_free
             start, cells.n_free, hits.n_free = own_tiles_kernel(
-                cells.data, cells.refcount, cells.tables, cells.free, cells.n_free, hits.data,
-                hits.refcount, hits.tables, hits.free, hits.n_free, self.hit_means,
-                self.tile_row0, self.tile_col0, self.bits, start, stop, poses, lx, ly, hit,
-                1.0 / self.resolution, _RECIP)
+                cells.refcount, cells.tables, cells.free, cells.n_free, cells.sources,
+                hits.refcount, hits.tables, hits.free, hits.n_free, hits.sources,
+                self.hit_means, self.tile_row0, self.tile_col0, self.bits, start, stop, poses,
+                lx, ly, hit, 1.0 / self.resolution, _RECIP)
+            for pool, n_free in zip((cells, hits), before):
+                fill_slots_kernel(pool.data, pool.free, pool.sources, pool.n_free, n_free)
             if start < stop:  # a table's size is more than one particle's scan can need
                 for pool in (cells, hits) if self.hit_means else (cells,):
                     if pool.n_free < self.tables[0].size:
