@@ -326,7 +326,8 @@ class SlotPool:
 
 class TileMaps:
     """The maps of N particles: a :class:`SlotPool` of log-odds tiles (``cells``) and, with
-    ``hit_means``, one of mean-hit tiles (``hits``).
+    ``hit_means``, one of mean-hit tiles (``hits``; without, it keeps one slot and 1 x 1
+    tables, which the kernels do not read).
 
     Parameters
     ----------
@@ -389,7 +390,7 @@ class TileMaps:
         c0 = min(self.tile_col0, c_lo - TABLE_MARGIN)
         r1 = max(self.tile_row0 + h, r_hi + 1 + TABLE_MARGIN)
         c1 = max(self.tile_col0 + w, c_hi + 1 + TABLE_MARGIN)
-        for pool in (self.cells, self.hits):
+        for pool in self._pools():  # without means, the kernels never read the hits' table
             pool.widen((r1 - r0, c1 - c0), self.tile_row0 - r0, self.tile_col0 - c0)
         self.tile_row0, self.tile_col0 = r0, c0
 
@@ -516,7 +517,7 @@ def occupied_kernel(pool, means, use_means, table, mean_table, tr0, tc0, bits, r
     k = 0
     for ti in range(ti_lo, ti_hi + 1):
         for tj in range(tj_lo, tj_hi + 1):
-            t, u = table[ti, tj], mean_table[ti, tj]
+            t, u = table[ti, tj], mean_table[ti, tj] if use_means else -1
             if t < 0:
                 continue
             row0, col0 = (ti + tr0) << bits, (tj + tc0) << bits
