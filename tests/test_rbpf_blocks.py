@@ -296,12 +296,19 @@ def test_copy_on_write_leaves_other_particles_unchanged():
     assert one_map < maps.distinct_tiles() <= 2 * one_map + 4
 
 
-def test_copy_on_write_copies_the_hit_means():
+def _sharing_pair(writer=0, writes=1, tile_size=16):
+    """Two particles with cell means, after particle ``writer`` mapped :func:`_scan` from the
+    origin ``writes`` times and both then took particle 0's map; with the scan."""
     local, hit = _scan()
-    maps = TileMaps(2, 0.05, tile_size=16, hit_means=True)
-    for _ in range(2):  # a first write fills slots that the copy below could reuse
-        maps.integrate(np.zeros((2, 3)), local, hit, only=0)
+    maps = TileMaps(2, 0.05, tile_size=tile_size, hit_means=True)
+    for _ in range(writes):
+        maps.integrate(np.zeros((2, 3)), local, hit, only=writer)
     maps.resample(np.zeros(2, int))
+    return maps, local, hit
+
+
+def test_copy_on_write_copies_the_hit_means():
+    maps, _, _ = _sharing_pair(writes=2)  # the first write fills slots a copy could reuse
     # A free beam up to just short of the wall copies the wall's tile for particle 1
     # without changing any occupied cell or mean there.
     maps.integrate(np.zeros((2, 3)), np.array([[1.9, 0.01]]), np.zeros(1, bool), only=1)
@@ -311,10 +318,7 @@ def test_copy_on_write_copies_the_hit_means():
 
 
 def test_free_space_copies_log_odds_tiles_and_hits_copy_mean_tiles():
-    local, hit = _scan()
-    maps = TileMaps(2, 0.05, tile_size=16, hit_means=True)
-    maps.integrate(np.zeros((2, 3)), local, hit, only=0)
-    maps.resample(np.zeros(2, int))
+    maps, local, hit = _sharing_pair()
     cells, hits = maps.cells.distinct(), maps.hits.distinct()
     assert 0 < hits < cells
     maps.integrate(np.zeros((2, 3)), local, np.zeros(len(local), bool), only=1)  # no hits
@@ -326,10 +330,7 @@ def test_free_space_copies_log_odds_tiles_and_hits_copy_mean_tiles():
 
 
 def test_reused_slots_start_from_zero():
-    local, hit = _scan()
-    maps = TileMaps(2, 0.05, tile_size=16, hit_means=True)
-    maps.integrate(np.zeros((2, 3)), local, hit, only=1)
-    maps.resample(np.zeros(2, int))  # particle 1's tiles are free again, and taken first
+    maps, local, hit = _sharing_pair(writer=1)  # particle 1's tiles are free again, taken first
     maps.integrate(np.zeros((2, 3)), local, hit, only=0)
     fresh = TileMaps(1, 0.05, tile_size=16, hit_means=True)
     fresh.integrate(np.zeros((1, 3)), local, hit)
@@ -340,10 +341,7 @@ def test_reused_slots_start_from_zero():
 
 def test_writing_a_shared_tile_is_flagged_and_leaves_it_unchanged():
     from backends.rbpf import maps as tile_maps
-    local, hit = _scan()
-    maps = TileMaps(2, 0.05, tile_size=32, hit_means=True)
-    maps.integrate(np.zeros((2, 3)), local, hit, only=0)
-    maps.resample(np.zeros(2, int))  # both particles now share every tile
+    maps, local, hit = _sharing_pair(tile_size=32)  # both particles share every tile
     pool, means = maps.pool.copy(), maps.means.copy()
     unowned = np.zeros(2, np.bool_)
     lx, ly = np.ascontiguousarray(local[:, 0]), np.ascontiguousarray(local[:, 1])
