@@ -63,14 +63,13 @@ def _owned(refcount, table, ti, tj):
 
 @numba.njit
 def _own_tile(refcount, table, ti, tj, free, nf, sources):
-    """Make tile ``(ti, tj)`` of one particle's ``table`` private (copy-on-write): an unknown
-    tile gets a fresh slot to be zeroed, a shared one (``refcount > 1``) a fresh slot to be
-    copied from the shared one. Only the references change here; the slot taken is
-    ``free[nf - 1]``, and ``sources[nf - 1]`` records what to fill it from (-1: zeros) for
+    """Make tile ``(ti, tj)`` of one particle's ``table``, which is not its own
+    (:func:`_owned`, tested by the caller), private (copy-on-write): an unknown tile gets a
+    fresh slot to be zeroed, a shared one (``refcount > 1``) a fresh slot to be copied from
+    the shared one. Only the references change here; the slot taken is ``free[nf - 1]``, and
+    ``sources[nf - 1]`` records what to fill it from (-1: zeros) for
     :func:`fill_slots_kernel`. Returns the new ``nf``."""
     t = table[ti, tj]
-    if t >= 0 and refcount[t] == 1:
-        return nf
     nf -= 1
     sources[nf] = t
     if t >= 0:
@@ -192,9 +191,7 @@ def _writable(refcount, table, tr0, tc0, bits, r, c, cur_i, cur_j, t):
     not the particle's own."""
     ti, tj = (r >> bits) - tr0, (c >> bits) - tc0
     if ti != cur_i or tj != cur_j:
-        t = table[ti, tj]
-        if t >= 0 and refcount[t] != 1:
-            t = -1
+        t = table[ti, tj] if _owned(refcount, table, ti, tj) else -1
     return t, ti, tj
 
 
@@ -272,7 +269,10 @@ class SlotPool:
     ``free[k]`` is to be filled from once taken (:func:`_own_tile`).
     """
 
-    def __init__(self, n: int, tile_shape: tuple[int, ...], dtype: type, capacity: int):
+    def __init__(self, n: int, tile_shape: tuple[int, ...], dtype: type,
+                 capacity: int | None = None):
+        if capacity is None:  # POOL_RESERVE_BYTES worth of tiles
+            capacity = POOL_RESERVE_BYTES // (np.dtype(dtype).itemsize * int(np.prod(tile_shape)))
         self.data = np.zeros((capacity,) + tile_shape, dtype)
         self.refcount = np.zeros(capacity, np.int32)
         self.tables = np.full((n, 1, 1), -1, np.int32)
@@ -355,11 +355,9 @@ class TileMaps:
         self.bits = tile_size.bit_length() - 1
         self.l_occ, self.l_free, self.l_clamp = l_occ, l_free, l_clamp
         self.hit_means = hit_means
-        area = tile_size * tile_size
-        self.cells = SlotPool(n, (tile_size, tile_size), np.float32,
-                              capacity or POOL_RESERVE_BYTES // (4 * area))
+        self.cells = SlotPool(n, (tile_size, tile_size), np.float32, capacity)
         self.hits = SlotPool(n, (tile_size, tile_size, 3), np.int16,
-                             (capacity or POOL_RESERVE_BYTES // (6 * area)) if hit_means else 1)
+                             capacity if hit_means else 1)
         self.tile_row0 = self.tile_col0 = 0
 
     # The arrays the kernels take.
@@ -426,10 +424,10 @@ class TileMaps:
                 hits.refcount, hits.tables, hits.free, hits.n_free, hits.sources,
                 self.hit_means, self.tile_row0, self.tile_col0, self.bits, start, stop, poses,
                 lx, ly, hit, 1.0 / self.resolution, _RECIP)
-            for pool, n_free in zip((cells, hits), before):
+            for pool, n_free in zip(self._pools(), before):
                 fill_slots_kernel(pool.data, pool.free, pool.sources, pool.n_free, n_free)
             if start < stop:  # a table's size is more than one particle's scan can need
-                for pool in (cells, hits) if self.hit_means else (cells,):
+                for pool in self._pools():
                     if pool.n_free < self.tables[0].size:
                         pool.grow(self.tables[0].size)
         unowned = np.zeros(self.n, np.bool_)
@@ -443,15 +441,14 @@ class TileMaps:
 
     def resample(self, indices: np.ndarray) -> None:
         """Particle ``i`` takes the map of particle ``indices[i]``: references are copied."""
-        for pool in (self.cells, self.hits):
+        for pool in self._pools():
             pool.tables = pool.tables[np.asarray(indices)]
         self.refresh_refcounts()
 
     def refresh_refcounts(self) -> None:
-        """Recount the references to every slot of both pools and rebuild the free lists."""
-        self.cells.refresh_refcounts()
-        if self.hit_means:
-            self.hits.refresh_refcounts()
+        """Recount the references to every slot of the pools and rebuild the free lists."""
+        for pool in self._pools():
+            pool.refresh_refcounts()
 
     def distinct_tiles(self) -> int:
         """Log-odds tiles referenced by at least one particle."""
