@@ -178,6 +178,29 @@ def test_refinement_pulls_scans_between_keys_onto_the_key_map(loop):
     assert np.median(after) < 0.25 * np.median(before)
 
 
+def test_refinement_retries_scans_whose_interpolated_pose_is_far_off(loop):
+    # Odometry wrong between keys (freiburg-079 backing up): 0.35 m off, beyond the 0.15 m
+    # window. Only the retries from the scan before and from the key-to-key line find them.
+    keys = frontend.select_key_scans(loop.odometry, distance=0.3, rotation=0.3)
+    truth = loop.reference.poses
+    wrong = truth.copy()
+    inner = np.setdiff1d(np.arange(len(truth)), keys)
+    wrong[inner] = se2.compose(truth[inner], np.array([0.35, 0.0, 0.0]))
+    points = frontend.key_scan_points(loop.scans, keys)
+    config = GtsamPoseGraphConfig().refine_matcher
+    plain, _ = refine.refine_between_keys(loop.scans, keys, points, truth[keys], wrong, config)
+    retried, count = refine.refine_between_keys(loop.scans, keys, points, truth[keys], wrong,
+                                                config, retry_score=0.75)
+    assert count > 0.9 * len(inner)
+    off_plain = np.hypot(*(plain[inner, :2] - truth[inner, :2]).T)
+    off_retried = np.hypot(*(retried[inner, :2] - truth[inner, :2]).T)
+    assert np.median(off_plain) > 0.3 and np.median(off_retried) < 0.03
+    assert GtsamPoseGraphConfig().refine_retry_score == 0.75
+    assert GtsamPoseGraphConfig(refine_retry_score=None).refine_retry_score is None
+    with pytest.raises(ValidationError):
+        GtsamPoseGraphConfig(refine_retry_score=1.5)
+
+
 def test_loop_candidates_respect_gap_radius_and_spacing():
     poses = np.zeros((40, 3))
     poses[:, 0] = np.r_[np.arange(20) * 0.5, 9.5 - np.arange(20) * 0.5]  # there and back

@@ -129,7 +129,7 @@ class GtsamPoseGraphBackend(Backend):
         if cfg.interpolation == "match":
             poses, diag["scans_refined"] = refine.refine_between_keys(
                 log.scans, keys, self._points, key_poses, poses, cfg.refine_matcher,
-                cfg.refine_neighbours, cfg.odometry_min_score)
+                cfg.refine_neighbours, cfg.odometry_min_score, cfg.refine_retry_score)
         diag.update(figures, key_nodes=int(len(keys)), key_steps=keys.tolist(),
                     loops_accepted=len(diag["loops"]), optimizations=graph.optimizations,
                     seconds=time.perf_counter() - started, config=self.config.model_dump())

@@ -63,6 +63,13 @@ class GtsamPoseGraphConfig(BackendConfig):
     refine_matcher: ScanMatchConfig = Field(
         default_factory=_refine_matcher,
         description="Matcher of interpolation 'match', started from the blended pose.")
+    refine_retry_score: float | None = Field(
+        0.75, ge=0, le=1,
+        description="Interpolation 'match': a scan whose match from the blended pose fails or "
+        "scores below this is matched again from the scan before it and from the straight "
+        "line between its two key poses, and the best match kept (refine.py); None: the "
+        "blended pose alone (freiburg-079 0.0803 m with retries against 0.0835 m without, "
+        "session 10).")
     refine_neighbours: int = Field(
         2, ge=1, description="Interpolation 'match': key scans on either side of a scan's "
         "interval that make up its submap.")

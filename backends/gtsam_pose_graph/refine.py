@@ -4,8 +4,12 @@ The pose graph holds key scans only; the scans in between get the interpolated p
 :func:`.frontend.interpolate_trajectory`. :func:`refine_between_keys` then matches each of
 them (:class:`toolkit.scanmatch.ScanMatcher`, correlative search then point-to-line ICP)
 against the submap of the optimised key scans around it, started from that interpolated
-pose, and keeps the match where it succeeds inside its window. It is the last step of the
-backend and changes no key pose (not in gtsam's examples; ``interpolation: match``).
+pose, and keeps the match where it succeeds inside its window. Where that match fails or
+scores below ``retry_score``, it is also started from the scan before (as refined) and from
+the straight line between the two key poses, and the best of the three is kept: where the
+wheel odometry is wrong between two keys (freiburg-079 backing up while it counts forward),
+the interpolated pose lies outside the window. It is the last step of the backend and
+changes no key pose (not in gtsam's examples; ``interpolation: match``).
 """
 
 from __future__ import annotations
@@ -24,8 +28,8 @@ WINDOW_BORDER = 0.9
 
 def refine_between_keys(scans: Scans, keys: np.ndarray, key_points: list[np.ndarray],
                         key_poses: np.ndarray, poses: np.ndarray, config: ScanMatchConfig,
-                        neighbours: int = 2, min_score: float = 0.25
-                        ) -> tuple[np.ndarray, int]:
+                        neighbours: int = 2, min_score: float = 0.25,
+                        retry_score: float | None = None) -> tuple[np.ndarray, int]:
     """Match every non-key scan against the optimised key scans round it.
 
     Parameters
@@ -46,6 +50,10 @@ def refine_between_keys(scans: Scans, keys: np.ndarray, key_points: list[np.ndar
         Key scans on either side of the interval that make up its submap.
     min_score : float
         Lowest accepted match score (mean likelihood, 0..1).
+    retry_score : float, optional
+        A match from the interpolated pose that fails or scores below this is retried from
+        the previous scan's (refined) pose and from the key-to-key line (see the module
+        docstring); None: no retries.
 
     Returns
     -------
@@ -66,13 +74,25 @@ def refine_between_keys(scans: Scans, keys: np.ndarray, key_points: list[np.ndar
         if len(reference) < config.min_points:
             continue
         matcher = ScanMatcher(reference, config)
+        motion = se2.between(key_poses[a], key_poses[a + 1])
         for k in inner:
             query = scans.points(int(k))
             if len(query) < config.min_points:
                 continue
-            match = matcher.match(query, out[k])
-            offset = np.abs(se2.between(out[k], match.pose))
-            if match.ok and match.score >= min_score and np.all(offset <= limit):
-                out[k] = match.pose
+            guesses = [out[k]]
+            if retry_score is not None:
+                line = (k - keys[a]) / (keys[a + 1] - keys[a]) * motion
+                guesses += [out[k - 1], se2.compose(key_poses[a], line)]
+            best = None
+            for guess in guesses:
+                match = matcher.match(query, guess)
+                offset = np.abs(se2.between(guess, match.pose))
+                if (match.ok and match.score >= min_score and np.all(offset <= limit)
+                        and (best is None or match.score > best.score)):
+                    best = match
+                if best is not None and (retry_score is None or best.score >= retry_score):
+                    break
+            if best is not None:
+                out[k] = best.pose
                 refined += 1
     return out, refined
