@@ -14,6 +14,7 @@ import numpy as np
 
 from backends.rbpf.backend import RbpfBackend
 from backends.rbpf.config import RbpfConfig
+from backends.rbpf.gmapping_reference import run_gmapping
 from toolkit.datasets import shared_carmen_log
 from toolkit.memory import peak_rss_mb, reset_peak, rss_mb
 from toolkit.registry import register_benchmark
@@ -27,10 +28,12 @@ def load_log(name: str) -> Log:
     return shared_carmen_log(f"{name}-corrected.log.gz", "the rbpf benchmark")
 
 @register_benchmark("rbpf", "the rbpf backend on a shared CARMEN log: ms per scan and peak "
-                    "memory (params: log, particles, scans, optimiser, seed_search, max_range)")
+                    "memory (params: log, particles, scans, optimiser, seed_search, max_range, "
+                    "gmapping)")
 def bench_rbpf(log: str = "intel", particles: int = 30, scans: int | None = None,
                optimiser: str = "firefly", seed: int = 0,
-               seed_search: str = "none", max_range: float | None = None) -> dict[str, Any]:
+               seed_search: str = "none", max_range: float | None = None,
+               gmapping: str | None = None) -> dict[str, Any]:
     """Run the filter once on (the first ``scans`` steps of) a shared CARMEN log.
 
     A 5-scan warm-up run compiles the numba kernels first, so neither time nor memory counts
@@ -51,6 +54,10 @@ def bench_rbpf(log: str = "intel", particles: int = 30, scans: int | None = None
         ``none`` (the default), ``gated`` or ``correlative`` (``RbpfConfig.seed_search``).
     max_range : float, optional
         Usable beam range, m (default: ``RbpfConfig``'s, 20 m).
+    gmapping : str, optional
+        Path of a C++ gmapping binary speaking :mod:`backends.rbpf.gmapping_reference`'s
+        protocol: it then runs on the same steps, with the same particle count and seed,
+        right after the filter.
 
     Returns
     -------
@@ -61,7 +68,9 @@ def bench_rbpf(log: str = "intel", particles: int = 30, scans: int | None = None
         ``distinct_tiles`` (log-odds tiles held), ``referenced_tiles`` (what unshared maps
         would hold), ``held_tile_mib`` and ``unshared_tile_mib`` (the same in MiB, log-odds and
         mean-hit tiles together). No ATE: backends may not import ``evaluation`` (score the
-        estimate with ``evaluation.ate`` outside).
+        estimate with ``evaluation.ate`` outside). With ``gmapping``, also
+        ``gmapping_wall_s``, ``gmapping_ms_per_scan``, ``gmapping_peak_rss_mb`` (the
+        binary's own report) and ``ratio_to_gmapping`` (``wall_s / gmapping_wall_s``).
     """
     data = load_log(log)
     if scans is not None:
@@ -85,4 +94,12 @@ def bench_rbpf(log: str = "intel", particles: int = 30, scans: int | None = None
               "held_tile_mib": estimate.diagnostics["held_tile_mib"],
               "unshared_tile_mib": estimate.diagnostics["unshared_tile_mib"]}
     logger.info("rbpf on %s: %.1f ms per scan, %.0f MiB peak", log, result["ms_per_scan"], peak)
+    if gmapping is not None:
+        report, _ = run_gmapping(gmapping, data, particles, seed)
+        result.update(gmapping_wall_s=report["wall_s"],
+                      gmapping_ms_per_scan=1000.0 * report["wall_s"] / len(data),
+                      gmapping_peak_rss_mb=report["peak_rss_mib"],
+                      ratio_to_gmapping=wall / report["wall_s"])
+        logger.info("gmapping on %s: %.1f ms per scan; ratio %.2f", log,
+                    result["gmapping_ms_per_scan"], result["ratio_to_gmapping"])
     return result
