@@ -80,7 +80,7 @@ def test_a_false_loop_is_shrugged_off_by_the_kernel_only(loop, lm):
     robust = _run(loop, injected=[FALSE_LOOP])
     plain = _run(loop, injected=[FALSE_LOOP], robust="none")
     assert robust.diagnostics["loops_injected"] == plain.diagnostics["loops_injected"] == 1
-    # Measured: Cauchy 0.013 m (clean: 0.013 m); no kernel 8.6 m (Huber: 7.7 m, its linear
+    # Measured: Cauchy 0.011 m (clean: 0.010 m); no kernel 8.6 m (Huber: 7.7 m, its linear
     # pull on a 750-sigma outlier still bends the soft corridor chain).
     assert _ate(loop, robust) < clean + 0.01
     assert _ate(loop, plain) > 1.0
@@ -88,9 +88,9 @@ def test_a_false_loop_is_shrugged_off_by_the_kernel_only(loop, lm):
 
 def test_isam2_and_lm_agree(loop, lm, isam2):
     assert isam2.diagnostics["optimizations"] == isam2.diagnostics["key_nodes"] - 1
-    assert _ate(loop, isam2) < 0.025  # measured 0.006 m
+    assert _ate(loop, isam2) < 0.025  # measured 0.008 m
     gap = np.hypot(*(lm.trajectory.xy - isam2.trajectory.xy).T)
-    assert np.median(gap) < 0.03 and gap.max() < 0.06  # measured 0.015 and 0.027 m
+    assert np.median(gap) < 0.03 and gap.max() < 0.06  # measured 0.007 and 0.020 m
 
 
 def test_output_frame_stamps_and_repeatability(loop, lm):
@@ -199,6 +199,18 @@ def test_refinement_retries_scans_whose_interpolated_pose_is_far_off(loop):
     assert GtsamPoseGraphConfig(refine_retry_score=None).refine_retry_score is None
     with pytest.raises(ValidationError):
         GtsamPoseGraphConfig(refine_retry_score=1.5)
+
+
+def test_wheel_scale_is_learned_from_the_matches():
+    # Wheels 5 % short: the matched travel is 1 / 0.95 of the wheel travel.
+    short = simulate("office-loop", seed=0, config=SimulationConfig(
+        wheel_scale_error_left=-0.05, wheel_scale_error_right=-0.05)).head(200)
+    calibrated, raw = _run(short), _run(short, wheel_scale_window=0)
+    assert calibrated.diagnostics["wheel_scale"] == pytest.approx(1 / 0.95, abs=0.01)
+    assert raw.diagnostics["wheel_scale"] == 1.0
+    # The scaled wheel edges are used: 0.007 m against 0.057 m with the raw ones.
+    assert (ate(short.reference, calibrated.trajectory).rmse
+            < 0.5 * ate(short.reference, raw.trajectory).rmse)
 
 
 def test_loop_candidates_respect_gap_radius_and_spacing():

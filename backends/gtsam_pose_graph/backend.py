@@ -47,6 +47,10 @@ logger = logging.getLogger(__name__)
 InjectedLoop = tuple[int, int, Sequence[float], Any]
 #: Cell of the free-space grid of the loop check (matching.free_space_violation), m.
 FREE_SPACE_RESOLUTION = 0.1
+#: Key-to-key steps shorter than this (wheel odometry) give no sample of the wheel scale, m.
+WHEEL_SCALE_MIN_TRAVEL = 0.2
+#: The wheel scale is applied once this many samples are in.
+WHEEL_SCALE_MIN_SAMPLES = 20
 #: Why a loop candidate was refused, or "accepted" (diagnostics ``loop_verdicts``).
 VERDICTS = ("accepted", "search", "border", "score", "ambiguous", "reverse", "free_space")
 
@@ -83,7 +87,8 @@ class GtsamPoseGraphBackend(Backend):
         (candidate matches tried), ``loops_accepted``, ``loops`` (``[i, j, score]`` per
         accepted loop), ``loop_verdicts`` (count per verdict, :data:`VERDICTS`),
         ``loops_injected``, ``odometry_fallbacks`` (wheel edge only), ``odometry_retries``,
-        ``wheel_edges_gated``, ``optimizations``, ``iterations``, ``initial_error`` and
+        ``wheel_edges_gated``, ``wheel_scale`` (the last scale applied to the wheel
+        odometry, 1 if none), ``optimizations``, ``iterations``, ``initial_error`` and
         ``final_error`` (gtsam's graph error at the front end's poses and at the result),
         ``scans_refined`` (with ``interpolation: match``: scans between keys whose match was
         kept),
@@ -113,7 +118,8 @@ class GtsamPoseGraphBackend(Backend):
         self._diag: dict[str, Any] = {
             "loops_proposed": 0, "loops": [], "loop_verdicts": dict.fromkeys(VERDICTS, 0),
             "loops_injected": 0, "odometry_fallbacks": 0, "odometry_retries": 0,
-            "wheel_edges_gated": 0}
+            "wheel_edges_gated": 0, "wheel_scale": 1.0}
+        self._wheel_ratios: list[float] = []
         return keys, wheel
 
     def _finish(self, log: Log, keys: np.ndarray, graph: GrowingGraph, started: float) -> Estimate:
@@ -136,6 +142,7 @@ class GtsamPoseGraphBackend(Backend):
         logger.info("gtsam-pose-graph: %d key nodes, %d/%d loops, %.1f s", len(keys),
                     diag["loops_accepted"], diag["loops_proposed"], diag["seconds"])
         self._points = self._keys = self._scans = self._travelled = None
+        self._wheel_ratios = []
         return Estimate(trajectory=Trajectory(log.stamps, poses), diagnostics=diag,
                         pose_graph=_result_graph(graph, keys, key_poses, log.metadata.name))
 
@@ -166,19 +173,39 @@ class GtsamPoseGraphBackend(Backend):
         match, covariance = self._consecutive_match(reference, self._points[n], wheel)
         wheel_information = matching.diagonal_information(cfg.wheel_sigma_xy,
                                                           cfg.wheel_sigma_theta)
-        if not match.ok or match.score < cfg.odometry_min_score:
+        matched = match.ok and match.score >= cfg.odometry_min_score
+        scaled = self._scaled_wheel(wheel, match.pose if matched else None)
+        if not matched:
             self._diag["odometry_fallbacks"] += 1
-            return [(wheel, wheel_information)]
+            return [(scaled, wheel_information)]
         information = self._information(covariance)
         edges = [(match.pose, information)]
         if cfg.wheel_edges == "always":
             both = np.linalg.inv(information) + np.linalg.inv(wheel_information)
             miss = se2.between(match.pose, wheel)
             if miss @ np.linalg.solve(both, miss) <= cfg.wheel_gate:
-                edges.append((wheel, wheel_information))
+                edges.append((scaled, wheel_information))
             else:
                 self._diag["wheel_edges_gated"] += 1
         return edges
+
+    def _scaled_wheel(self, wheel: np.ndarray, match: np.ndarray | None) -> np.ndarray:
+        """The wheel-odometry step (3,) with its translation scaled by the median ratio of
+        matched to wheel travel over the last ``wheel_scale_window`` key steps, ``match``
+        (3,), if given, counting as the newest (an online calibration of the wheel scale;
+        the raw step until :data:`WHEEL_SCALE_MIN_SAMPLES` samples are in, or with a window
+        of 0)."""
+        window = self.config.wheel_scale_window
+        travel = float(np.hypot(wheel[0], wheel[1]))
+        if window == 0:
+            return wheel
+        if match is not None and travel >= WHEEL_SCALE_MIN_TRAVEL:
+            self._wheel_ratios.append(float(np.hypot(match[0], match[1])) / travel)
+        if len(self._wheel_ratios) < WHEEL_SCALE_MIN_SAMPLES:
+            return wheel
+        scale = float(np.median(self._wheel_ratios[-window:]))
+        self._diag["wheel_scale"] = scale
+        return np.array([scale * wheel[0], scale * wheel[1], wheel[2]])
 
     def _consecutive_match(self, reference: np.ndarray, query: np.ndarray, wheel: np.ndarray
                            ) -> tuple[MatchResult, np.ndarray]:

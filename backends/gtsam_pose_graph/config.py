@@ -113,6 +113,15 @@ class GtsamPoseGraphConfig(BackendConfig):
         0.75, gt=0, le=1, description="See odometry_retry; a fraction of the window.")
     odometry_retry_score: float = Field(
         0.35, ge=0, le=1, description="See odometry_retry.")
+    wheel_scale_window: int = Field(
+        100, ge=0,
+        description="Wheel-odometry edges have their translation scaled by the median ratio "
+        "of matched to wheel travel over the last this many key-to-key steps (once 20 are "
+        "in): an online calibration of the wheel scale, a one-parameter form of estimating "
+        "odometry parameters in the graph (Kummerle et al., 'Simultaneous calibration, "
+        "localization, and mapping', IROS 2011). The wheel odometry of fhw runs 1.1 % short "
+        "of its reference, intel's 4 % long; 0: the raw wheel odometry (fhw 0.242, intel "
+        "0.081, edmonton 0.148 m; with 100: 0.233, 0.0695, 0.146; session 10).")
     wheel_sigma_xy: float = Field(
         0.1, gt=0,
         description="Standard deviation of a wheel-odometry edge in x and y, m (the key-to-key "
