@@ -174,7 +174,9 @@ class GtsamPoseGraphBackend(Backend):
         wheel_information = matching.diagonal_information(cfg.wheel_sigma_xy,
                                                           cfg.wheel_sigma_theta)
         matched = match.ok and match.score >= cfg.odometry_min_score
-        scaled = self._scaled_wheel(wheel, match.pose if matched else None)
+        if matched:
+            self._record_wheel_ratio(wheel, match.pose)
+        scaled = self._scaled_wheel(wheel)
         if not matched:
             self._diag["odometry_fallbacks"] += 1
             return [(scaled, wheel_information)]
@@ -189,21 +191,20 @@ class GtsamPoseGraphBackend(Backend):
                 self._diag["wheel_edges_gated"] += 1
         return edges
 
-    def _scaled_wheel(self, wheel: np.ndarray, match: np.ndarray | None) -> np.ndarray:
-        """The wheel-odometry step (3,) with its translation scaled by the median ratio of
-        matched to wheel travel over the last ``wheel_scale_window`` key steps, ``match``
-        (3,), if given, counting as the newest (an online calibration of the wheel scale;
-        the raw step until :data:`WHEEL_SCALE_MIN_SAMPLES` samples are in, or with a window
-        of 0)."""
-        window = self.config.wheel_scale_window
+    def _record_wheel_ratio(self, wheel: np.ndarray, match: np.ndarray) -> None:
+        """Note matched over wheel travel of one key step (both (3,)), a sample of the wheel
+        scale, if the wheels moved at least :data:`WHEEL_SCALE_MIN_TRAVEL`."""
         travel = float(np.hypot(wheel[0], wheel[1]))
-        if window == 0:
-            return wheel
-        if match is not None and travel >= WHEEL_SCALE_MIN_TRAVEL:
+        if self.config.wheel_scale_window > 0 and travel >= WHEEL_SCALE_MIN_TRAVEL:
             self._wheel_ratios.append(float(np.hypot(match[0], match[1])) / travel)
+
+    def _scaled_wheel(self, wheel: np.ndarray) -> np.ndarray:
+        """The wheel-odometry step (3,) with its translation scaled by the median of the last
+        ``wheel_scale_window`` samples of :meth:`_record_wheel_ratio` (an online calibration
+        of the wheel scale); the raw step until :data:`WHEEL_SCALE_MIN_SAMPLES` are in."""
         if len(self._wheel_ratios) < WHEEL_SCALE_MIN_SAMPLES:
             return wheel
-        scale = float(np.median(self._wheel_ratios[-window:]))
+        scale = float(np.median(self._wheel_ratios[-self.config.wheel_scale_window:]))
         self._diag["wheel_scale"] = scale
         return np.array([scale * wheel[0], scale * wheel[1], wheel[2]])
 
