@@ -14,7 +14,7 @@ backends:
   ekf: {max_ate_m: 0.30, measured_ate_m: 0.233}
   fastslam: {max_ate_m: 0.40, measured_ate_m: 0.197}
   rbpf: {max_ate_m: 0.20, measured_ate_m: 0.118}
-  gtsam-pose-graph: {max_ate_m: 0.05, measured_ate_m: 0.020}
+  gtsam-pose-graph: {max_ate_m: 0.05, measured_ate_m: 0.009}
   kiss-icp: {max_ate_m: 0.60, measured_ate_m: 0.461}
 # Dead reckoning of the shared logs (../shared/data/README.md, ATE RMSE after SE(2)
 # alignment, m), checked with --full to this absolute tolerance.

@@ -18,6 +18,7 @@ from evaluation.ate import ate
 from toolkit import se2
 from toolkit.errors import MissingDependencyError, NotApplicableError
 from toolkit.registry import get_backend, make_backend
+from toolkit.scanmatch import MatchResult
 from toolkit.sim import SimulationConfig, simulate
 from toolkit.types import Log, Scans, Trajectory
 
@@ -211,6 +212,47 @@ def test_wheel_scale_is_learned_from_the_matches():
     # The scaled wheel edges are used: 0.007 m against 0.057 m with the raw ones.
     assert (ate(short.reference, calibrated.trajectory).rmse
             < 0.5 * ate(short.reference, raw.trajectory).rmse)
+
+
+def test_backing_up_is_matched_from_the_previous_step_not_the_wheels(loop):
+    # Scan 1 seen from scan 2 of the office loop: the robot backs up 0.275 m while the
+    # wheel odometry counts 0.275 m forward (freiburg-079), 0.55 m off, outside the window.
+    ref = loop.reference.poses
+    truth = se2.between(ref[2], ref[1])
+    reference, query = loop.scans.points(2), loop.scans.points(1)
+    wheel, previous = np.array([-truth[0], 0.0, 0.0]), truth + [0.02, -0.01, 0.005]
+    for velocity_start in (True, False):
+        backend = GtsamPoseGraphBackend(GtsamPoseGraphConfig(
+            odometry_velocity_start=velocity_start))
+        backend._start(loop)
+        match, _ = backend._consecutive_match(reference, query, wheel, previous)
+        np.testing.assert_allclose(match.pose, truth, atol=0.015)
+        diag = backend._diag
+        # From the previous step the match needs no wide retry; from the wheels alone it does.
+        assert (diag["odometry_velocity_starts"], diag["odometry_retries"]) == (
+            (1, 0) if velocity_start else (0, 1))
+
+
+def test_another_optimum_must_score_clearly_higher_to_replace_a_match():
+    backend = GtsamPoseGraphBackend()  # odometry_start_margin 0.1, window 0.4 m / 0.35 rad
+    wheel = np.array([1.0, 0.0, 0.0])
+
+    def match(x: float, score: float, ok: bool = True):
+        return MatchResult(np.array([x, 0.0, 0.0]), np.eye(3), score, ok)
+
+    replaces = backend._replaces
+    assert replaces(match(0.0, 0.30), match(1.0, 0.5, ok=False), wheel, wheel)
+    assert not replaces(match(0.0, 0.9, ok=False), match(1.0, 0.5), wheel, wheel)
+    # The same optimum (within 5 cm) keeps the current match, whatever it scores.
+    assert not replaces(match(1.04, 0.9), match(1.0, 0.5), wheel, wheel)
+    # Another optimum 1.1 m away along a corridor, 0.07 higher (fhw step 110): refused.
+    assert not replaces(match(-0.1, 0.41), match(1.0, 0.34), wheel, wheel)
+    # 0.23 higher (freiburg-079 backing up): taken.
+    assert replaces(match(-0.35, 0.76), match(0.2, 0.53), wheel, wheel)
+    # A current match on its window's edge (0.35 m from its start) needs no margin...
+    assert replaces(match(0.9, 0.41), match(0.65, 0.40), wheel, wheel)
+    # ... but still the higher log-posterior.
+    assert not replaces(match(-0.1, 0.34), match(0.65, 0.41), wheel, wheel)
 
 
 def test_loop_candidates_respect_gap_radius_and_spacing():

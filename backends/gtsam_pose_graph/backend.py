@@ -51,6 +51,8 @@ FREE_SPACE_RESOLUTION = 0.1
 WHEEL_SCALE_MIN_TRAVEL = 0.2
 #: The wheel scale is applied once this many samples are in.
 WHEEL_SCALE_MIN_SAMPLES = 20
+#: Consecutive matches closer than this are one optimum (odometry_start_margin), m and rad.
+SAME_MATCH_XY, SAME_MATCH_THETA = 0.05, 0.02
 #: Why a loop candidate was refused, or "accepted" (diagnostics ``loop_verdicts``).
 VERDICTS = ("accepted", "search", "border", "score", "ambiguous", "reverse", "free_space")
 
@@ -87,6 +89,7 @@ class GtsamPoseGraphBackend(Backend):
         (candidate matches tried), ``loops_accepted``, ``loops`` (``[i, j, score]`` per
         accepted loop), ``loop_verdicts`` (count per verdict, :data:`VERDICTS`),
         ``loops_injected``, ``odometry_fallbacks`` (wheel edge only), ``odometry_retries``,
+        ``odometry_velocity_starts`` (consecutive matches kept from the previous key step),
         ``wheel_edges_gated``, ``wheel_scale`` (the last scale applied to the wheel
         odometry, 1 if none), ``optimizations``, ``iterations``, ``initial_error`` and
         ``final_error`` (gtsam's graph error at the front end's poses and at the result),
@@ -118,6 +121,7 @@ class GtsamPoseGraphBackend(Backend):
         self._diag: dict[str, Any] = {
             "loops_proposed": 0, "loops": [], "loop_verdicts": dict.fromkeys(VERDICTS, 0),
             "loops_injected": 0, "odometry_fallbacks": 0, "odometry_retries": 0,
+            "odometry_velocity_starts": 0,
             "wheel_edges_gated": 0, "wheel_scale": 1.0}
         self._wheel_ratios: list[float] = []
         return keys, wheel
@@ -170,7 +174,8 @@ class GtsamPoseGraphBackend(Backend):
                                           cfg.submap_history, cfg.submap_history_step)
         reference = frontend.submap(self._points, graph.poses, members, graph.poses[n - 1],
                                     cfg.odometry_matcher.resolution)
-        match, covariance = self._consecutive_match(reference, self._points[n], wheel)
+        velocity = se2.between(graph.poses[n - 2], graph.poses[n - 1]) if n >= 2 else None
+        match, covariance = self._consecutive_match(reference, self._points[n], wheel, velocity)
         wheel_information = matching.diagonal_information(cfg.wheel_sigma_xy,
                                                           cfg.wheel_sigma_theta)
         matched = match.ok and match.score >= cfg.odometry_min_score
@@ -208,29 +213,59 @@ class GtsamPoseGraphBackend(Backend):
         self._diag["wheel_scale"] = scale
         return np.array([scale * wheel[0], scale * wheel[1], wheel[2]])
 
-    def _consecutive_match(self, reference: np.ndarray, query: np.ndarray, wheel: np.ndarray
-                           ) -> tuple[MatchResult, np.ndarray]:
-        """Match from the wheel odometry; where that lands near the window's edge or scores
-        low, a wide two-stage search (``odometry_retry``) from the same guess may replace it
-        (the higher log-posterior wins)."""
+    def _consecutive_match(self, reference: np.ndarray, query: np.ndarray, wheel: np.ndarray,
+                           velocity: np.ndarray | None = None) -> tuple[MatchResult, np.ndarray]:
+        """Match from the wheel odometry (3,), then from other starts, each kept only if
+        :meth:`_replaces` the match so far: the previous key step ``velocity`` (3,) on the
+        estimate (a constant-velocity guess), where it lies outside half the window round the
+        wheel odometry; and, where the match so far lands near its window's edge or scores
+        low, a wide two-stage search (``odometry_retry``) from the wheel odometry."""
         cfg, window, matcher = self.config, self.config.odometry_matcher, self._matcher
+        half = np.array([window.window_xy, window.window_xy, window.window_theta])
         match, covariance = matcher.match(reference, query, wheel, window)
-        offset = np.abs(se2.between(wheel, match.pose))
-        limit = cfg.odometry_retry_border * np.array(
-            [window.window_xy, window.window_xy, window.window_theta])
-        if match.ok and match.score >= cfg.odometry_retry_score and np.all(offset <= limit):
+        start = wheel
+        if (cfg.odometry_velocity_start and velocity is not None
+                and np.any(np.abs(se2.between(wheel, velocity)) > 0.5 * half)):
+            moving, moving_covariance = matcher.match(reference, query, velocity, window)
+            if self._replaces(moving, match, start, wheel):
+                self._diag["odometry_velocity_starts"] += 1
+                match, covariance, start = moving, moving_covariance, velocity
+        offset = np.abs(se2.between(start, match.pose))
+        if (match.ok and match.score >= cfg.odometry_retry_score
+                and np.all(offset <= cfg.odometry_retry_border * half)):
             return match, covariance
         self._diag["odometry_retries"] += 1
         coarse, _ = matcher.search(reference, query, wheel, cfg.odometry_retry)
         if not coarse.ok:
             return match, covariance
         retry, retry_covariance = matcher.match(reference, query, coarse.pose, cfg.loop_matcher)
-        wide = cfg.odometry_retry
-        spread = 0.5 * np.array([wide.window_xy, wide.window_xy, wide.window_theta])
-        if matcher.log_posterior(retry, wheel, spread) > matcher.log_posterior(match, wheel,
-                                                                               spread):
+        if self._replaces(retry, match, start, wheel):
             return retry, retry_covariance
         return match, covariance
+
+    def _replaces(self, candidate: MatchResult, current: MatchResult, start: np.ndarray,
+                  wheel: np.ndarray) -> bool:
+        """Whether a consecutive match from another start beats the ``current`` one (from
+        ``start`` (3,)): it succeeded where that failed; or it is another optimum (over
+        :data:`SAME_MATCH_XY` or :data:`SAME_MATCH_THETA` away; the same one keeps the
+        current match), has the higher log-posterior under a wide prior round the ``wheel``
+        odometry (3,) (half the ``odometry_retry`` window), and scores at least
+        ``odometry_start_margin`` higher unless ``current`` sits on its window's edge."""
+        cfg, matcher = self.config, self._matcher
+        if not candidate.ok or not current.ok:
+            return candidate.ok
+        apart = np.abs(se2.between(current.pose, candidate.pose))
+        if apart[2] <= SAME_MATCH_THETA and np.hypot(apart[0], apart[1]) <= SAME_MATCH_XY:
+            return False
+        wide, window = cfg.odometry_retry, cfg.odometry_matcher
+        spread = 0.5 * np.array([wide.window_xy, wide.window_xy, wide.window_theta])
+        if matcher.log_posterior(candidate, wheel, spread) <= matcher.log_posterior(
+                current, wheel, spread):
+            return False
+        half = np.array([window.window_xy, window.window_xy, window.window_theta])
+        on_edge = np.any(np.abs(se2.between(start, current.pose))
+                         > cfg.odometry_retry_border * half)
+        return bool(on_edge or candidate.score >= current.score + cfg.odometry_start_margin)
 
     def _close_loops(self, graph: GrowingGraph, n: int) -> None:
         """Match node ``n`` against the submaps of its loop candidates; add accepted loops."""

@@ -107,8 +107,29 @@ class GtsamPoseGraphConfig(BackendConfig):
         default_factory=_odometry_retry,
         description="Where the consecutive match lands beyond odometry_retry_border of its "
         "window or scores below odometry_retry_score, this wide coarse search (then the "
-        "loop_matcher's fine match) is tried from the wheel odometry too, and kept if it "
-        "scores higher: the wheel odometry of freiburg-079 is off by 0.6 m at places.")
+        "loop_matcher's fine match) is tried from the wheel odometry too, and kept as "
+        "odometry_start_margin says: the wheel odometry of freiburg-079 is off by 0.6 m at "
+        "places.")
+    odometry_velocity_start: bool = Field(
+        True,
+        description="Where the previous key step on the estimate (a constant-velocity guess) "
+        "lies outside half the odometry_matcher window round the wheel odometry, the match is "
+        "also started from it (kept as odometry_start_margin says): where the robot backs up "
+        "while the wheel odometry counts forward (freiburg-079 steps 1397-1400), the match "
+        "from the wheel odometry lands on a wrong optimum 0.58 m off, and the one from the "
+        "previous step on the right one (score 0.76 against 0.53). False: the wheel odometry "
+        "alone (session 10).")
+    odometry_start_margin: float = Field(
+        0.1, ge=0, le=1,
+        description="A consecutive match from another start (odometry_velocity_start, "
+        "odometry_retry) that lands on another optimum (over 5 cm or 0.02 rad away) replaces "
+        "the match so far only if it also scores at least this much higher, unless that "
+        "match failed or sits on its window's edge. The right replacements on freiburg-079 "
+        "gain 0.23-0.55 (one retry gained 0.06 and is refused now, 5 cm worse); wrong ones "
+        "gain little: fhw step 110, the wide retry 0.41 against 0.34, 1.2 m off along a "
+        "corridor; aces, the previous step 0.68 against 0.66, 0.30 m off. 0: the higher "
+        "log-posterior, session 10's retry rule, except that the same optimum keeps the "
+        "first match.")
     odometry_retry_border: float = Field(
         0.75, gt=0, le=1, description="See odometry_retry; a fraction of the window.")
     odometry_retry_score: float = Field(
