@@ -221,18 +221,16 @@ class GtsamPoseGraphBackend(Backend):
         wheel odometry; and, where the match so far lands near its window's edge or scores
         low, a wide two-stage search (``odometry_retry``) from the wheel odometry."""
         cfg, window, matcher = self.config, self.config.odometry_matcher, self._matcher
-        half = np.array([window.window_xy, window.window_xy, window.window_theta])
         match, covariance = matcher.match(reference, query, wheel, window)
         start = wheel
-        if (cfg.odometry_velocity_start and velocity is not None
-                and np.any(np.abs(se2.between(wheel, velocity)) > 0.5 * half)):
+        if (cfg.odometry_velocity_start and velocity is not None and np.any(
+                np.abs(se2.between(wheel, velocity)) > 0.5 * matching.half_widths(window))):
             moving, moving_covariance = matcher.match(reference, query, velocity, window)
             if self._replaces(moving, match, start, wheel):
                 self._diag["odometry_velocity_starts"] += 1
                 match, covariance, start = moving, moving_covariance, velocity
-        offset = np.abs(se2.between(start, match.pose))
         if (match.ok and match.score >= cfg.odometry_retry_score
-                and np.all(offset <= cfg.odometry_retry_border * half)):
+                and not self._on_window_edge(start, match)):
             return match, covariance
         self._diag["odometry_retries"] += 1
         coarse, _ = matcher.search(reference, query, wheel, cfg.odometry_retry)
@@ -257,15 +255,20 @@ class GtsamPoseGraphBackend(Backend):
         apart = np.abs(se2.between(current.pose, candidate.pose))
         if apart[2] <= SAME_MATCH_THETA and np.hypot(apart[0], apart[1]) <= SAME_MATCH_XY:
             return False
-        wide, window = cfg.odometry_retry, cfg.odometry_matcher
-        spread = 0.5 * np.array([wide.window_xy, wide.window_xy, wide.window_theta])
+        spread = 0.5 * matching.half_widths(cfg.odometry_retry)
         if matcher.log_posterior(candidate, wheel, spread) <= matcher.log_posterior(
                 current, wheel, spread):
             return False
-        half = np.array([window.window_xy, window.window_xy, window.window_theta])
-        on_edge = np.any(np.abs(se2.between(start, current.pose))
-                         > cfg.odometry_retry_border * half)
-        return bool(on_edge or candidate.score >= current.score + cfg.odometry_start_margin)
+        return (self._on_window_edge(start, current)
+                or candidate.score >= current.score + cfg.odometry_start_margin)
+
+    def _on_window_edge(self, start: np.ndarray, match: MatchResult) -> bool:
+        """Whether a consecutive match from ``start`` (3,) lies beyond ``odometry_retry_border``
+        of the ``odometry_matcher`` window in some axis (an edge, not an optimum)."""
+        cfg = self.config
+        offset = np.abs(se2.between(start, match.pose))
+        return bool(np.any(offset > cfg.odometry_retry_border
+                           * matching.half_widths(cfg.odometry_matcher)))
 
     def _close_loops(self, graph: GrowingGraph, n: int) -> None:
         """Match node ``n`` against the submaps of its loop candidates; add accepted loops."""

@@ -29,6 +29,11 @@ WIDE_STEPS_THETA = 9
 CROP_MARGIN = 1.0
 
 
+def half_widths(config: ScanMatchConfig) -> np.ndarray:
+    """A matcher's search half-widths as a pose offset ``(xy, xy, theta)`` (3,), m and rad."""
+    return np.array([config.window_xy, config.window_xy, config.window_theta])
+
+
 def crop(points: np.ndarray, centre: np.ndarray, reach: float) -> np.ndarray:
     """The points (M', 2) within ``reach`` metres of ``centre`` (2,) (or (3,): x, y used)."""
     keep = np.hypot(points[:, 0] - centre[0], points[:, 1] - centre[1]) <= reach

@@ -17,6 +17,7 @@ from __future__ import annotations
 import numpy as np
 
 from backends.gtsam_pose_graph.frontend import submap
+from backends.gtsam_pose_graph.matching import half_widths
 from toolkit import se2
 from toolkit.scanmatch import ScanMatchConfig, ScanMatcher
 from toolkit.types import Scans
@@ -63,7 +64,7 @@ def refine_between_keys(scans: Scans, keys: np.ndarray, key_points: list[np.ndar
         Number of scans whose match was kept.
     """
     out = np.array(poses, dtype=float, copy=True)
-    limit = WINDOW_BORDER * np.array([config.window_xy, config.window_xy, config.window_theta])
+    limit = WINDOW_BORDER * half_widths(config)
     refined = 0
     for a in range(len(keys) - 1):
         inner = np.arange(keys[a] + 1, keys[a + 1])
