@@ -325,7 +325,7 @@ def test_free_space_copies_log_odds_tiles_and_hits_copy_mean_tiles():
     assert maps.cells.distinct() == 2 * cells and maps.hits.distinct() == hits
     maps.integrate(np.zeros((2, 3)), local, hit, only=1)
     assert maps.hits.distinct() == 2 * hits
-    assert maps.held_bytes() == 2 * cells * 16 * 16 * 4 + 2 * hits * 16 * 16 * 6
+    assert maps.held_bytes() == 2 * cells * (16 * 16 * 4 + 16 * 4) + 2 * hits * 16 * 16 * 6
     assert maps.unshared_bytes() == maps.held_bytes()  # nothing is shared any more
 
 
@@ -346,13 +346,78 @@ def test_writing_a_shared_tile_is_flagged_and_leaves_it_unchanged():
     unowned = np.zeros(2, np.bool_)
     lx, ly = np.ascontiguousarray(local[:, 0]), np.ascontiguousarray(local[:, 1])
     cells, hits = maps.cells, maps.hits
-    tile_maps.write_scan_kernel(cells.data, cells.refcount, cells.tables, hits.data,
-                                hits.refcount, hits.tables, True, maps.tile_row0, maps.tile_col0,
-                                maps.bits, 0, 1, np.zeros((2, 3)), lx, ly, hit, 1.0 / 0.05,
-                                tile_maps._RECIP, 0.85, -0.1, -5.0, 5.0, unowned)
+    tile_maps.write_scan_kernel(cells.data, cells.occupancy, cells.refcount, cells.tables,
+                                hits.data, hits.refcount, hits.tables, True, maps.tile_row0,
+                                maps.tile_col0, maps.bits, 0, 1, np.zeros((2, 3)), lx, ly, hit,
+                                1.0 / 0.05, tile_maps._RECIP, 0.85, -0.1, -5.0, 5.0, unowned)
     assert unowned.tolist() == [True, False]
     np.testing.assert_array_equal(maps.pool, pool)
     np.testing.assert_array_equal(maps.means, means)
+
+
+@pytest.mark.parametrize("tile_size", [16, 32, 64])
+def test_occupancy_bits_follow_the_log_odds(tile_size):
+    # The likelihood reads packed occupancy bits, not the log-odds: after hits, free rays
+    # that turn walls free again, resampling, copies into reused slots and a pool that
+    # grows, every slot's bits must be its log-odds > 0.
+    local, hit = _scan()
+    through = local * 1.5  # free rays past the wall
+    maps = TileMaps(4, 0.05, tile_size=tile_size, hit_means=True, capacity=4)
+    rng = np.random.default_rng(7)
+
+    def check():
+        cells = maps.cells
+        slots = np.flatnonzero(cells.refcount)
+        bits = (cells.occupancy[slots][:, :, None].astype(np.int64)
+                >> np.arange(tile_size)) & 1
+        np.testing.assert_array_equal(bits == 1, cells.data[slots] > 0)
+
+    maps.integrate(np.zeros((4, 3)), local, hit)
+    check()
+    maps.cells.grow(8)
+    check()
+    before = maps.grid(0)
+    for step in range(12):
+        maps.integrate(rng.normal(0, 0.02, (4, 3)), through, np.zeros(len(local), bool))
+        if step % 3 == 2:
+            maps.resample(rng.integers(0, 4, 4))
+        check()
+    after = maps.grid(0)
+    (r0, c0), (h, w) = before.spec.offset, before.spec.shape
+    (m0, n0) = after.spec.offset
+    walls = before.log_odds > 0
+    assert walls.sum() > 50  # the free rays turned walls free again
+    assert np.all(after.log_odds[r0 - m0:r0 - m0 + h, c0 - n0:c0 - n0 + w][walls] < 0)
+    maps.integrate(rng.normal(0, 0.5, (4, 3)), local, hit)
+    check()
+
+
+@pytest.mark.parametrize("kernel", [1, 2])
+def test_likelihood_is_the_beam_model_on_the_log_odds(kernel):
+    # Brute force on the dense grid: each end point's squared distance to the nearest
+    # occupied cell centre of the (2 k + 1)² window round its cell, capped at d_null². Tiles
+    # of 16 cells put many windows across a tile edge (the kernel's slower path).
+    local, hit = _room()
+    maps = TileMaps(2, 0.05, tile_size=16)
+    maps.integrate(np.array([[0.0, 0.0, 0.0], [0.07, -0.04, 0.05]]), local, hit)
+    model = ScanModel(local, maps, sigma=0.075, kernel=kernel, unmatched_d2=0.5)
+    rng = np.random.default_rng(5)
+    poses = rng.normal(0, [0.06, 0.06, 0.04], (12, 3))
+    owners = np.arange(12) % 2
+    ll, matched = model.log_likelihood(poses, owners)
+    for pose, owner, got, got_matched in zip(poses, owners, ll, matched):
+        grid = maps.grid(owner)
+        rows, cols = np.nonzero(grid.log_odds > 0)
+        res, (x0, y0) = grid.spec.resolution, grid.spec.origin
+        world = np.column_stack([cols, rows]) + np.floor(np.array([x0, y0]) / res + 0.5)
+        centres = (world + 0.5) * res
+        c, s = np.cos(pose[2]), np.sin(pose[2])
+        ends = local @ np.array([[c, s], [-s, c]]) + pose[:2]
+        inside = np.all(np.abs(world[None] - np.floor(ends / res)[:, None]) <= kernel, axis=2)
+        d2 = np.where(inside, ((ends[:, None] - centres[None]) ** 2).sum(axis=2), np.inf)
+        nearest = d2.min(axis=1)
+        assert -got * 2 * 0.075**2 == pytest.approx(np.minimum(nearest, 0.5).sum(), rel=1e-9)
+        assert got_matched == np.count_nonzero(nearest < 0.5)
 
 
 def _room(n=180, half=2.013):

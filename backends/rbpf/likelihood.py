@@ -36,14 +36,16 @@ PARALLEL_MIN_POSES = 64
 
 
 @numba.njit(inline="always")
-def _read(pool, table, tr0, tc0, bits, mask, r, c):
+def _occupied(occupancy, table, tr0, tc0, bits, mask, r, c):
+    """Whether cell ``(r, c)`` is occupied (log-odds > 0), from its tile's occupancy bits;
+    False outside the known tiles."""
     ti, tj = (r >> bits) - tr0, (c >> bits) - tc0
     if ti < 0 or tj < 0 or ti >= table.shape[0] or tj >= table.shape[1]:
-        return 0.0
+        return False
     t = table[ti, tj]
     if t < 0:
-        return 0.0
-    return pool[t, r & mask, c & mask]
+        return False
+    return (np.int64(occupancy[t, r & mask]) >> (c & mask)) & 1 == 1
 
 
 @numba.njit(inline="always")
@@ -66,11 +68,12 @@ def _cell_point(means, use_means, u, i, j, r, c, res):
 
 
 @numba.njit(inline="always")
-def _beam_d2(pool, means, use_means, table, mean_table, tr0, tc0, bits, mask, ex, ey, fx, fy,
-             inv, res, k, null_d2, free_check):
+def _beam_d2(occupancy, means, use_means, table, mean_table, tr0, tc0, bits, mask, ex, ey, fx,
+             fy, inv, res, k, null_d2, free_check):
     """Squared distance from end point ``(ex, ey)`` to the nearest qualifying occupied cell
     (``null_d2`` if none); with ``free_check``, the cell at ``(fx, fy)`` (one step back along
-    the beam), shifted like the candidate, must not be occupied."""
+    the beam), shifted like the candidate, must not be occupied. Cells are read from the
+    occupancy bits (:class:`~backends.rbpf.maps.TileMaps`), a row of the window at once."""
     r, c = np.int64(np.floor(ey * inv)), np.int64(np.floor(ex * inv))
     fr = fc = np.int64(0)  # without the free check the window is the kernel's alone
     if free_check:
@@ -82,13 +85,17 @@ def _beam_d2(pool, means, use_means, table, mean_table, tr0, tc0, bits, mask, ex
         t = _tile(table, tr0, tc0, bits, r, c)  # fast path: the window lies in one tile
         if t < 0:
             return best
-        tile = pool[t]
         u = -2  # the means slot, looked up at the first occupied cell
+        j0 = (c - k) & mask
         for dr in range(-k, k + 1):
             i = (r + dr) & mask
+            row = np.int64(occupancy[t, i]) >> j0
+            if row & ((np.int64(1) << (2 * k + 1)) - 1) == 0:
+                continue
             for dc in range(-k, k + 1):
-                j = (c + dc) & mask
-                if tile[i, j] <= 0.0 or (free_check and tile[i + fr, j + fc] > 0.0):
+                j = j0 + k + dc
+                if (row >> (k + dc)) & 1 == 0 or (
+                        free_check and (np.int64(occupancy[t, i + fr]) >> (j + fc)) & 1 == 1):
                     continue
                 if use_means and u == -2:
                     u = _tile(mean_table, tr0, tc0, bits, r, c)
@@ -97,10 +104,10 @@ def _beam_d2(pool, means, use_means, table, mean_table, tr0, tc0, bits, mask, ex
         return best
     for dr in range(-k, k + 1):
         for dc in range(-k, k + 1):
-            if _read(pool, table, tr0, tc0, bits, mask, r + dr, c + dc) <= 0.0:
+            if not _occupied(occupancy, table, tr0, tc0, bits, mask, r + dr, c + dc):
                 continue
-            if free_check and _read(pool, table, tr0, tc0, bits, mask, r + dr + fr,
-                                    c + dc + fc) > 0.0:
+            if free_check and _occupied(occupancy, table, tr0, tc0, bits, mask, r + dr + fr,
+                                        c + dc + fc):
                 continue
             u = _tile(mean_table, tr0, tc0, bits, r + dr, c + dc) if use_means else -1
             cx, cy = _cell_point(means, use_means, u, (r + dr) & mask, (c + dc) & mask, r + dr,
@@ -110,8 +117,8 @@ def _beam_d2(pool, means, use_means, table, mean_table, tr0, tc0, bits, mask, ex
 
 
 @numba.njit(inline="always")
-def _score_one(pool, means, use_means, table, mean_table, tr0, tc0, bits, mask, x, y, t, bx, by,
-               ux, uy, inv, res, k, null_d2, free_check, match_sigma, bound=np.inf):
+def _score_one(occupancy, means, use_means, table, mean_table, tr0, tc0, bits, mask, x, y, t,
+               bx, by, ux, uy, inv, res, k, null_d2, free_check, match_sigma, bound=np.inf):
     """One pose: ``(sum of capped d², matched beams, gmapping's score sum exp(-d² /
     match_sigma) over the matched beams)``; the score is 0 for ``match_sigma <= 0``.
 
@@ -129,8 +136,8 @@ def _score_one(pool, means, use_means, table, mean_table, tr0, tc0, bits, mask, 
         if free_check:
             fx = ex - res * (c * ux[j] - s * uy[j])
             fy = ey - res * (s * ux[j] + c * uy[j])
-        d2 = _beam_d2(pool, means, use_means, table, mean_table, tr0, tc0, bits, mask, ex, ey,
-                      fx, fy, inv, res, k, null_d2, free_check)
+        d2 = _beam_d2(occupancy, means, use_means, table, mean_table, tr0, tc0, bits, mask, ex,
+                      ey, fx, fy, inv, res, k, null_d2, free_check)
         total += d2
         if d2 < null_d2:
             matched += 1
@@ -140,29 +147,29 @@ def _score_one(pool, means, use_means, table, mean_table, tr0, tc0, bits, mask, 
 
 
 @numba.njit(cache=True, parallel=True)
-def score_kernel(pool, means, use_means, tables, mean_tables, tr0, tc0, bits, owners, poses, bx,
-                 by, ux, uy, inv, res, k, null_d2, free_check, match_sigma, out_d2, out_matched,
-                 out_score):  # pragma: no cover (jit)
+def score_kernel(occupancy, means, use_means, tables, mean_tables, tr0, tc0, bits, owners, poses,
+                 bx, by, ux, uy, inv, res, k, null_d2, free_check, match_sigma, out_d2,
+                 out_matched, out_score):  # pragma: no cover (jit)
     """:func:`_score_one` of each pose ``m`` against map ``owners[m]``."""
     mask = (1 << bits) - 1
     for m in numba.prange(poses.shape[0]):
         out_d2[m], out_matched[m], out_score[m] = _score_one(
-            pool, means, use_means, tables[owners[m]], mean_tables[owners[m]], tr0, tc0, bits,
-            mask, poses[m, 0], poses[m, 1], poses[m, 2], bx, by, ux, uy, inv, res, k, null_d2,
-            free_check, match_sigma)
+            occupancy, means, use_means, tables[owners[m]], mean_tables[owners[m]], tr0, tc0,
+            bits, mask, poses[m, 0], poses[m, 1], poses[m, 2], bx, by, ux, uy, inv, res, k,
+            null_d2, free_check, match_sigma)
 
 
 @numba.njit(cache=True)
-def score_kernel_serial(pool, means, use_means, tables, mean_tables, tr0, tc0, bits, owners,
+def score_kernel_serial(occupancy, means, use_means, tables, mean_tables, tr0, tc0, bits, owners,
                         poses, bx, by, ux, uy, inv, res, k, null_d2, free_check, match_sigma,
                         out_d2, out_matched, out_score):  # pragma: no cover (jit)
     """:func:`score_kernel` on one thread, for small batches."""
     mask = (1 << bits) - 1
     for m in range(poses.shape[0]):
         out_d2[m], out_matched[m], out_score[m] = _score_one(
-            pool, means, use_means, tables[owners[m]], mean_tables[owners[m]], tr0, tc0, bits,
-            mask, poses[m, 0], poses[m, 1], poses[m, 2], bx, by, ux, uy, inv, res, k, null_d2,
-            free_check, match_sigma)
+            occupancy, means, use_means, tables[owners[m]], mean_tables[owners[m]], tr0, tc0,
+            bits, mask, poses[m, 0], poses[m, 1], poses[m, 2], bx, by, ux, uy, inv, res, k,
+            null_d2, free_check, match_sigma)
 
 
 @numba.njit(inline="always")
@@ -183,8 +190,8 @@ def _scan_bound(ncost, penalty):
 
 
 @numba.njit(cache=True, parallel=True)
-def hill_climb_kernel(pool, means, use_means, tables, mean_tables, tr0, tc0, bits, starts, bx, by,
-                      ux, uy, inv, res, k, null_d2, free_check, match_sigma, score_mode,
+def hill_climb_kernel(occupancy, means, use_means, tables, mean_tables, tr0, tc0, bits, starts,
+                      bx, by, ux, uy, inv, res, k, null_d2, free_check, match_sigma, score_mode,
                       poll_best, step_xy, step_t, refinements, centres, prior, out, out_d2,
                       out_matched, out_evals):  # pragma: no cover (jit)
     """gmapping's ``ScanMatcher::optimize``, a compass search: from each start, try the moves
@@ -205,8 +212,8 @@ def hill_climb_kernel(pool, means, use_means, tables, mean_tables, tr0, tc0, bit
         x, y, t = starts[p, 0], starts[p, 1], starts[p, 2]
         gx, gy, gt = centres[p, 0], centres[p, 1], centres[p, 2]
         gc, gs = np.cos(gt), np.sin(gt)
-        scan, matched, score = _score_one(pool, means, use_means, table, mean_table, tr0, tc0,
-                                          bits, mask, x, y, t, bx, by, ux, uy, inv, res, k,
+        scan, matched, score = _score_one(occupancy, means, use_means, table, mean_table, tr0,
+                                          tc0, bits, mask, x, y, t, bx, by, ux, uy, inv, res, k,
                                           null_d2, free_check, match_sigma)
         ex, ey = gc * (x - gx) + gs * (y - gy), -gs * (x - gx) + gc * (y - gy)
         et = (t - gt + np.pi) % (2 * np.pi) - np.pi
@@ -232,7 +239,7 @@ def hill_climb_kernel(pool, means, use_means, tables, mean_tables, tr0, tc0, bit
                 # A move is taken only if its cost beats ncost; the distance score's sum of
                 # d² can stop once it is that high (the gmapping score only ever falls).
                 bound = _scan_bound(ncost, penalty) if score_mode == 0 else np.inf
-                v, mt, sc = _score_one(pool, means, use_means, table, mean_table, tr0, tc0,
+                v, mt, sc = _score_one(occupancy, means, use_means, table, mean_table, tr0, tc0,
                                        bits, mask, cx, cy, ct, bx, by, ux, uy, inv, res, k,
                                        null_d2, free_check, match_sigma, bound)
                 total = _climb_cost(v, sc, score_mode) + penalty
@@ -254,7 +261,7 @@ def hill_climb_kernel(pool, means, use_means, tables, mean_tables, tr0, tc0, bit
 
 
 @numba.njit(cache=True)
-def overlap_kernel(pool, table, tr0, tc0, bits, pose, bx, by, inv, res,
+def overlap_kernel(occupancy, table, tr0, tc0, bits, pose, bx, by, inv, res,
                    radius):  # pragma: no cover (jit)
     """Sum over end points of the distance to the nearest occupied cell centre (capped).
 
@@ -277,7 +284,7 @@ def overlap_kernel(pool, table, tr0, tc0, bits, pose, bx, by, inv, res,
             for dr in range(-q, q + 1):
                 edge = dr == -q or dr == q
                 for dc in range(-q, q + 1, 1 if edge else 2 * q):
-                    if _read(pool, table, tr0, tc0, bits, mask, r + dr, cc + dc) > 0.0:
+                    if _occupied(occupancy, table, tr0, tc0, bits, mask, r + dr, cc + dc):
                         d2 = ((ex - (cc + dc + 0.5) * res) ** 2
                               + (ey - (r + dr + 0.5) * res) ** 2)
                         best = min(best, d2)
@@ -335,7 +342,7 @@ class ScanModel:
 
     def _args(self):
         m = self.maps
-        return (m.pool, m.means, m.hit_means, m.tables, m.mean_tables, m.tile_row0,
+        return (m.occupancy, m.means, m.hit_means, m.tables, m.mean_tables, m.tile_row0,
                 m.tile_col0, m.bits)
 
     def log_likelihood(self, poses: np.ndarray, owners: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
@@ -440,6 +447,6 @@ class ScanModel:
         """The paper's overlap measure (section IV): sum over the hits of the distance to the
         nearest occupied cell of ``owner``'s map, each capped at ``radius`` cells, m."""
         m = self.maps
-        return float(overlap_kernel(m.pool, m.tables[owner], m.tile_row0, m.tile_col0, m.bits,
+        return float(overlap_kernel(m.occupancy, m.tables[owner], m.tile_row0, m.tile_col0, m.bits,
                                     np.asarray(pose, dtype=np.float64), self.bx, self.by,
                                     1.0 / m.resolution, m.resolution, radius))

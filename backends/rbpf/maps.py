@@ -18,6 +18,12 @@ of their own, shared and copied on write like the log-odds tiles (``mean_tables`
 write copies the tile's 4 bytes per cell of log-odds, and only a hit copies its means too
 (edmonton at 50 m: 41 of the 257 tiles a scan crosses hold a hit end).
 
+Beside each log-odds tile the pool keeps its occupancy packed one bit per cell
+(``occupancy[t, i]`` bit ``j``: ``pool[t, i, j] > 0``), which the map update keeps in step
+with the log-odds. The likelihood reads those bits instead of the log-odds, 128 bytes per
+32 x 32 tile against 4 KiB, a row of its search window at once (docs/rbpf.md, "Speed
+(session 13)").
+
 Cells follow the world lattice of :mod:`toolkit.grid.spec` (cell ``floor(v / resolution)``,
 rows are y), tile ``(row >> log2 T, col >> log2 T)``, and beams are traced with the line model
 of :mod:`toolkit.grid.raycast` (the same cells as its kernels: fixed-point Bresenham, empty
@@ -50,6 +56,24 @@ MAX_HITS = 1000
 MEAN_SCALE = 60000.0
 #: One stored unit of a mean hit offset, in cells (readers multiply: cheaper than dividing).
 MEAN_UNIT = 1.0 / MEAN_SCALE
+
+
+def occupancy_dtype(tile_size: int) -> type:
+    """Integer type of one row of occupancy bits of a ``tile_size``-cell tile: signed, so
+    that numba's bit operations with int64 stay integer."""
+    if tile_size > 64:
+        raise ValueError(f"tile_size {tile_size} exceeds the 64 bits of an occupancy row")
+    return np.int32 if tile_size <= 32 else np.int64
+
+
+@numba.njit(inline="always")
+def _store_log_odds(pool, occupancy, t, i, j, v):
+    """Write log-odds ``v`` (float32 on store) into cell ``(i, j)`` of slot ``t`` and flip
+    its occupancy bit where the sign test ``> 0`` changes."""
+    old = pool[t, i, j]
+    pool[t, i, j] = v
+    if (old > 0.0) != (pool[t, i, j] > 0.0):
+        occupancy[t, i] ^= np.int64(1) << j
 
 
 @numba.njit(inline="always")
@@ -196,17 +220,18 @@ def _writable(refcount, table, tr0, tc0, bits, r, c, cur_i, cur_j, t):
 
 
 @numba.njit(cache=True, parallel=True)
-def write_scan_kernel(pool, refcount, tables, means, mean_refcount, mean_tables, use_means, tr0,
-                      tc0, bits, start, stop, poses, lx, ly, hit, inv, recip, l_occ, l_free, lo,
-                      hi, unowned):  # pragma: no cover (jit)
+def write_scan_kernel(pool, occupancy, refcount, tables, means, mean_refcount, mean_tables,
+                      use_means, tr0, tc0, bits, start, stop, poses, lx, ly, hit, inv, recip,
+                      l_occ, l_free, lo, hi, unowned):  # pragma: no cover (jit)
     """Trace one scan from the pose of every particle ``start .. stop - 1`` into its map, in
     parallel over the particles: the tiles were made private by :func:`own_tiles_kernel`, so
     no two particles write the same tile. ``poses`` (N, 3), ``lx, ly, hit`` (B,) the beam end
     points (robot frame) and hit flags. A beam's walk (major axis ``k = 0 .. a``) updates its
     ``a`` free cells, then its end cell (the walk lands on it exactly), free or, for a hit,
     occupied; with ``use_means`` a hit also updates the running mean of its end cell's hits.
-    ``unowned[p]`` is set where particle ``p`` met a log-odds or means tile that is not its
-    own (a bug: :meth:`TileMaps.integrate` raises)."""
+    The occupancy bits follow the log-odds (:func:`_store_log_odds`). ``unowned[p]`` is set
+    where particle ``p`` met a log-odds or means tile that is not its own (a bug:
+    :meth:`TileMaps.integrate` raises)."""
     mask = (1 << bits) - 1
     b = lx.shape[0]
     for p in numba.prange(start, stop):
@@ -232,7 +257,7 @@ def write_scan_kernel(pool, refcount, tables, means, mean_refcount, mean_tables,
                     ok = False
                     break
                 v = pool[t, r & mask, cc & mask] + l_free
-                pool[t, r & mask, cc & mask] = min(max(v, lo), hi)
+                _store_log_odds(pool, occupancy, t, r & mask, cc & mask, min(max(v, lo), hi))
                 acc += slope
             r, cc = rows[j], cols[j]
             if ok:
@@ -244,7 +269,7 @@ def write_scan_kernel(pool, refcount, tables, means, mean_refcount, mean_tables,
                 cur_i, cur_j = -1, -1
                 continue
             v = pool[t, r & mask, cc & mask] + (l_occ if hit[j] else l_free)
-            pool[t, r & mask, cc & mask] = min(max(v, lo), hi)
+            _store_log_odds(pool, occupancy, t, r & mask, cc & mask, min(max(v, lo), hi))
             if use_means and hit[j]:
                 u = mean_tables[p, cur_i, cur_j]
                 if u < 0 or mean_refcount[u] != 1:
@@ -266,14 +291,18 @@ class SlotPool:
     ``data[u]`` is slot ``u``'s tile, ``refcount[u]`` the references to it, ``tables[i, a,
     b]`` the slot of particle ``i``'s tile ``(a, b)`` (-1: none), ``free[:n_free]`` the
     unreferenced slots, the lowest last (taken first), and ``sources[k]`` what the slot
-    ``free[k]`` is to be filled from once taken (:func:`_own_tile`).
+    ``free[k]`` is to be filled from once taken (:func:`_own_tile`). With ``occupancy``,
+    ``occupancy[u]`` (T,) packs one bit per cell of slot ``u``'s tile, set where the cell
+    is above 0 (:func:`occupancy_dtype`); it is copied and zeroed with the tile.
     """
 
     def __init__(self, n: int, tile_shape: tuple[int, ...], dtype: type,
-                 capacity: int | None = None):
+                 capacity: int | None = None, occupancy: bool = False):
         if capacity is None:  # POOL_RESERVE_BYTES worth of tiles
             capacity = POOL_RESERVE_BYTES // (np.dtype(dtype).itemsize * int(np.prod(tile_shape)))
         self.data = np.zeros((capacity,) + tile_shape, dtype)
+        self.occupancy = (np.zeros((capacity, tile_shape[0]), occupancy_dtype(tile_shape[1]))
+                          if occupancy else None)
         self.refcount = np.zeros(capacity, np.int32)
         self.tables = np.full((n, 1, 1), -1, np.int32)
         self.free = np.arange(capacity - 1, -1, -1, dtype=np.int64)
@@ -282,8 +311,15 @@ class SlotPool:
 
     @property
     def tile_bytes(self) -> int:
-        """Bytes of one tile."""
-        return self.data[0].nbytes
+        """Bytes of one tile, with its occupancy bits."""
+        bits = 0 if self.occupancy is None else self.occupancy[0].nbytes
+        return self.data[0].nbytes + bits
+
+    def fill(self, lo: int, hi: int) -> None:
+        """Zero or copy the slots ``free[lo:hi]`` taken by :func:`_own_tile`, bits too."""
+        fill_slots_kernel(self.data, self.free, self.sources, lo, hi)
+        if self.occupancy is not None:
+            fill_slots_kernel(self.occupancy, self.free, self.sources, lo, hi)
 
     def grow(self, extra: int) -> None:
         """At least ``extra`` more slots (the pool doubles at least)."""
@@ -292,6 +328,10 @@ class SlotPool:
         data = np.zeros((new_cap,) + self.data.shape[1:], self.data.dtype)
         data[:cap] = self.data
         self.data = data
+        if self.occupancy is not None:
+            occupancy = np.zeros((new_cap,) + self.occupancy.shape[1:], self.occupancy.dtype)
+            occupancy[:cap] = self.occupancy
+            self.occupancy = occupancy
         self.refcount = np.concatenate([self.refcount, np.zeros(new_cap - cap, np.int32)])
         self.refresh_free()
 
@@ -355,13 +395,15 @@ class TileMaps:
         self.bits = tile_size.bit_length() - 1
         self.l_occ, self.l_free, self.l_clamp = l_occ, l_free, l_clamp
         self.hit_means = hit_means
-        self.cells = SlotPool(n, (tile_size, tile_size), np.float32, capacity)
+        self.cells = SlotPool(n, (tile_size, tile_size), np.float32, capacity, occupancy=True)
         self.hits = SlotPool(n, (tile_size, tile_size, 3), np.int16,
                              capacity if hit_means else 1)
         self.tile_row0 = self.tile_col0 = 0
 
     # The arrays the kernels take.
     pool = property(lambda self: self.cells.data, doc="Log-odds tiles (slots, T, T) float32.")
+    occupancy = property(lambda self: self.cells.occupancy,
+                         doc="Occupancy bits of the log-odds tiles (slots, T), one row each.")
     refcount = property(lambda self: self.cells.refcount, doc="References per log-odds slot.")
     tables = property(lambda self: self.cells.tables, doc="Log-odds slots (N, rows, cols).")
     means = property(lambda self: self.hits.data, doc="Mean-hit tiles (slots, T, T, 3) int16.")
@@ -425,17 +467,17 @@ class TileMaps:
                 self.hit_means, self.tile_row0, self.tile_col0, self.bits, start, stop, poses,
                 lx, ly, hit, 1.0 / self.resolution, _RECIP)
             for pool, n_free in zip(self._pools(), before):
-                fill_slots_kernel(pool.data, pool.free, pool.sources, pool.n_free, n_free)
+                pool.fill(pool.n_free, n_free)
             if start < stop:  # a table's size is more than one particle's scan can need
                 for pool in self._pools():
                     if pool.n_free < self.tables[0].size:
                         pool.grow(self.tables[0].size)
         unowned = np.zeros(self.n, np.bool_)
-        write_scan_kernel(cells.data, cells.refcount, cells.tables, hits.data, hits.refcount,
-                          hits.tables, self.hit_means, self.tile_row0, self.tile_col0,
-                          self.bits, first, stop, poses, lx, ly, hit, 1.0 / self.resolution,
-                          _RECIP, self.l_occ, self.l_free, -self.l_clamp, self.l_clamp,
-                          unowned)
+        write_scan_kernel(cells.data, cells.occupancy, cells.refcount, cells.tables, hits.data,
+                          hits.refcount, hits.tables, self.hit_means, self.tile_row0,
+                          self.tile_col0, self.bits, first, stop, poses, lx, ly, hit,
+                          1.0 / self.resolution, _RECIP, self.l_occ, self.l_free,
+                          -self.l_clamp, self.l_clamp, unowned)
         if unowned.any():
             raise RuntimeError(f"particles {np.flatnonzero(unowned)} met a tile they do not own")
 
