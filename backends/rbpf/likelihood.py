@@ -345,7 +345,8 @@ class ScanModel:
         return (m.occupancy, m.means, m.hit_means, m.tables, m.mean_tables, m.tile_row0,
                 m.tile_col0, m.bits)
 
-    def log_likelihood(self, poses: np.ndarray, owners: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    def log_likelihood(self, poses: np.ndarray, owners: np.ndarray
+                       ) -> tuple[np.ndarray, np.ndarray]:
         """``log p(z | m_owner, x)`` of each pose, and its number of matched beams.
 
         Parameters
