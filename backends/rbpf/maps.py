@@ -67,11 +67,11 @@ def occupancy_dtype(tile_size: int) -> type:
 
 
 @numba.njit(inline="always")
-def _store_log_odds(pool, occupancy, t, i, j, v):
-    """Write log-odds ``v`` (float32 on store) into cell ``(i, j)`` of slot ``t`` and flip
-    its occupancy bit where the sign test ``> 0`` changes."""
+def _add_log_odds(pool, occupancy, t, i, j, delta, lo, hi):
+    """Add ``delta`` to the log-odds of cell ``(i, j)`` of slot ``t``, clamped to ``[lo,
+    hi]``, and flip the cell's occupancy bit where the sign test ``> 0`` changes."""
     old = pool[t, i, j]
-    pool[t, i, j] = v
+    pool[t, i, j] = min(max(old + delta, lo), hi)
     if (old > 0.0) != (pool[t, i, j] > 0.0):
         occupancy[t, i] ^= np.int64(1) << j
 
@@ -229,7 +229,7 @@ def write_scan_kernel(pool, occupancy, refcount, tables, means, mean_refcount, m
     points (robot frame) and hit flags. A beam's walk (major axis ``k = 0 .. a``) updates its
     ``a`` free cells, then its end cell (the walk lands on it exactly), free or, for a hit,
     occupied; with ``use_means`` a hit also updates the running mean of its end cell's hits.
-    The occupancy bits follow the log-odds (:func:`_store_log_odds`). ``unowned[p]`` is set
+    The occupancy bits follow the log-odds (:func:`_add_log_odds`). ``unowned[p]`` is set
     where particle ``p`` met a log-odds or means tile that is not its own (a bug:
     :meth:`TileMaps.integrate` raises)."""
     mask = (1 << bits) - 1
@@ -256,8 +256,7 @@ def write_scan_kernel(pool, occupancy, refcount, tables, means, mean_refcount, m
                 if t < 0:
                     ok = False
                     break
-                v = pool[t, r & mask, cc & mask] + l_free
-                _store_log_odds(pool, occupancy, t, r & mask, cc & mask, min(max(v, lo), hi))
+                _add_log_odds(pool, occupancy, t, r & mask, cc & mask, l_free, lo, hi)
                 acc += slope
             r, cc = rows[j], cols[j]
             if ok:
@@ -268,8 +267,8 @@ def write_scan_kernel(pool, occupancy, refcount, tables, means, mean_refcount, m
                 unowned[p] = True
                 cur_i, cur_j = -1, -1
                 continue
-            v = pool[t, r & mask, cc & mask] + (l_occ if hit[j] else l_free)
-            _store_log_odds(pool, occupancy, t, r & mask, cc & mask, min(max(v, lo), hi))
+            _add_log_odds(pool, occupancy, t, r & mask, cc & mask,
+                          l_occ if hit[j] else l_free, lo, hi)
             if use_means and hit[j]:
                 u = mean_tables[p, cur_i, cur_j]
                 if u < 0 or mean_refcount[u] != 1:
@@ -283,6 +282,13 @@ def write_scan_kernel(pool, occupancy, refcount, tables, means, mean_refcount, m
                 cell[0] = np.int16(np.rint(mx * MEAN_SCALE))
                 cell[1] = np.int16(np.rint(my * MEAN_SCALE))
                 cell[2] = np.int16(count)
+
+
+def _extended(array: np.ndarray, rows: int) -> np.ndarray:
+    """``array`` followed by zero rows up to ``rows`` rows."""
+    out = np.zeros((rows,) + array.shape[1:], array.dtype)
+    out[:len(array)] = array
+    return out
 
 
 class SlotPool:
@@ -325,14 +331,10 @@ class SlotPool:
         """At least ``extra`` more slots (the pool doubles at least)."""
         cap = len(self.data)
         new_cap = max(2 * cap, cap + extra)
-        data = np.zeros((new_cap,) + self.data.shape[1:], self.data.dtype)
-        data[:cap] = self.data
-        self.data = data
+        self.data = _extended(self.data, new_cap)
         if self.occupancy is not None:
-            occupancy = np.zeros((new_cap,) + self.occupancy.shape[1:], self.occupancy.dtype)
-            occupancy[:cap] = self.occupancy
-            self.occupancy = occupancy
-        self.refcount = np.concatenate([self.refcount, np.zeros(new_cap - cap, np.int32)])
+            self.occupancy = _extended(self.occupancy, new_cap)
+        self.refcount = _extended(self.refcount, new_cap)
         self.refresh_free()
 
     def refresh_free(self) -> None:
