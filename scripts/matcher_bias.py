@@ -1,0 +1,82 @@
+"""Bias of the pose graph's consecutive scan match against submaps at the reference poses.
+
+Usage::
+
+    python scripts/matcher_bias.py --logs edmonton,freiburg-079
+    python scripts/matcher_bias.py --logs freiburg-079 --set '{"icp": "none"}'
+    python scripts/matcher_bias.py --logs edmonton --both-sides
+
+The key scans are chosen as ``gtsam-pose-graph`` chooses them. Each key scan ``n`` is
+matched by its ``odometry_matcher`` (``--set`` changes fields of it) against the submap of
+the ``--recent`` key scans before it, placed at their reference poses (``--both-sides``:
+also the ``--recent`` after it). The guess is the reference motion plus Gaussian noise (5
+cm in x and y, 0.01 rad, seeded). Steps shorter than 0.2 m are left out. One line per log:
+the number of matches kept, the median and mean ratio of the matched to the reference
+motion along the reference direction (below 1: the match falls short), and the mean
+heading error per step, degrees (docs/gtsam-pose-graph.md, "Known limits").
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+
+import numpy as np
+
+from backends.gtsam_pose_graph import frontend
+from backends.gtsam_pose_graph.config import GtsamPoseGraphConfig
+from backends.rbpf.benchmark import load_log
+from toolkit import se2
+from toolkit.scanmatch import ScanMatcher
+
+#: Steps shorter than this have no direction worth measuring along, m.
+MIN_STEP = 0.2
+
+
+def step_errors(name: str, recent: int, both_sides: bool, matcher: dict,
+                rng: np.random.Generator) -> tuple[np.ndarray, np.ndarray]:
+    """Along-track ratios (S,) and heading errors (S,) in radians of one log's key steps."""
+    config = GtsamPoseGraphConfig()
+    log = load_log(name)
+    keys = frontend.select_key_scans(log.odometry, config.key_distance, config.key_rotation)
+    reference = log.reference.poses[keys]
+    points = frontend.key_scan_points(log.scans, keys)
+    match_config = config.odometry_matcher.model_copy(update=matcher)
+    ratios, headings = [], []
+    for n in range(recent + 1, len(keys) - recent):
+        members = np.arange(n - recent, n)
+        if both_sides:
+            members = np.concatenate([members, np.arange(n + 1, n + recent + 1)])
+        truth = se2.between(reference[n - 1], reference[n])
+        length = float(np.hypot(truth[0], truth[1]))
+        if length < MIN_STEP:
+            continue
+        submap = frontend.submap(points, reference, members, reference[n - 1],
+                                 match_config.resolution)
+        guess = truth + rng.normal(0.0, [0.05, 0.05, 0.01])
+        match = ScanMatcher(submap, match_config).match(points[n], guess)
+        if match.ok:
+            ratios.append(float(match.pose[:2] @ truth[:2]) / length**2)
+            headings.append(float(se2.wrap_angle(match.pose[2] - truth[2])))
+    return np.array(ratios), np.array(headings)
+
+
+def main() -> None:
+    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    parser.add_argument("--logs", default="edmonton", help="comma-separated shared log names")
+    parser.add_argument("--recent", type=int, default=10, help="key scans on each side")
+    parser.add_argument("--both-sides", action="store_true",
+                        help="the submap also holds the key scans after the matched one")
+    parser.add_argument("--set", default="{}", help="JSON object of ScanMatchConfig fields")
+    parser.add_argument("--seed", type=int, default=0)
+    args = parser.parse_args()
+    for name in args.logs.split(","):
+        ratios, headings = step_errors(name, args.recent, args.both_sides, json.loads(args.set),
+                                       np.random.default_rng(args.seed))
+        print(f"{name}: {len(ratios)} steps, along-track ratio median {np.median(ratios):.5f} "
+              f"mean {ratios.mean():.5f}, heading error {np.degrees(headings.mean()):+.4f} "
+              f"deg per step", flush=True)
+
+
+if __name__ == "__main__":
+    main()
