@@ -5,15 +5,19 @@ Usage::
     python scripts/matcher_bias.py --logs edmonton,freiburg-079
     python scripts/matcher_bias.py --logs freiburg-079 --set '{"icp": "none"}'
     python scripts/matcher_bias.py --logs edmonton --both-sides
+    python scripts/matcher_bias.py --logs edmonton --reverse
 
 The key scans are chosen as ``gtsam-pose-graph`` chooses them. Each key scan ``n`` is
 matched by its ``odometry_matcher`` (``--set`` changes fields of it) against the submap of
-the ``--recent`` key scans before it, placed at their reference poses (``--both-sides``:
-also the ``--recent`` after it). The guess is the reference motion plus Gaussian noise (5
-cm in x and y, 0.01 rad, seeded). Steps shorter than 0.2 m are left out. One line per log:
-the number of matches kept, the median and mean ratio of the matched to the reference
-motion along the reference direction (below 1: the match falls short), and the mean
-heading error per step, degrees (docs/gtsam-pose-graph.md, "Known limits").
+the ``--recent`` key scans before it, placed at their reference poses. ``--both-sides`` adds
+the ``--recent`` after it; ``--reverse`` matches key scan ``n - 1`` against the ``--recent``
+key scans from ``n`` on, in the frame of ``n``. The guess is the reference motion plus
+Gaussian noise (5 cm in x and y, 0.01 rad, seeded). Steps shorter than 0.2 m are left out.
+One line per log: the number of matches kept, the median and mean ratio of the matched to
+the reference motion along the reference direction (below 1: the match falls short), and
+the mean heading error per step, degrees, of the step matched (with ``--reverse`` the step
+backwards, so a bias of the forward step shows with the opposite sign). See
+docs/gtsam-pose-graph.md, "Session 14".
 """
 
 from __future__ import annotations
@@ -33,7 +37,7 @@ from toolkit.scanmatch import ScanMatcher
 MIN_STEP = 0.2
 
 
-def step_errors(name: str, recent: int, both_sides: bool, matcher: dict,
+def step_errors(name: str, recent: int, both_sides: bool, reverse: bool, matcher: dict,
                 rng: np.random.Generator) -> tuple[np.ndarray, np.ndarray]:
     """Along-track ratios (S,) and heading errors (S,) in radians of one log's key steps."""
     config = GtsamPoseGraphConfig()
@@ -47,14 +51,17 @@ def step_errors(name: str, recent: int, both_sides: bool, matcher: dict,
         members = np.arange(n - recent, n)
         if both_sides:
             members = np.concatenate([members, np.arange(n + 1, n + recent + 1)])
-        truth = se2.between(reference[n - 1], reference[n])
+        frame, query = n - 1, n
+        if reverse:
+            members, frame, query = np.arange(n, n + recent), n, n - 1
+        truth = se2.between(reference[frame], reference[query])
         length = float(np.hypot(truth[0], truth[1]))
         if length < MIN_STEP:
             continue
-        submap = frontend.submap(points, reference, members, reference[n - 1],
+        submap = frontend.submap(points, reference, members, reference[frame],
                                  match_config.resolution)
         guess = truth + rng.normal(0.0, [0.05, 0.05, 0.01])
-        match = ScanMatcher(submap, match_config).match(points[n], guess)
+        match = ScanMatcher(submap, match_config).match(points[query], guess)
         if match.ok:
             ratios.append(float(match.pose[:2] @ truth[:2]) / length**2)
             headings.append(float(se2.wrap_angle(match.pose[2] - truth[2])))
@@ -67,11 +74,14 @@ def main() -> None:
     parser.add_argument("--recent", type=int, default=10, help="key scans on each side")
     parser.add_argument("--both-sides", action="store_true",
                         help="the submap also holds the key scans after the matched one")
+    parser.add_argument("--reverse", action="store_true",
+                        help="match each key scan against the key scans after it")
     parser.add_argument("--set", default="{}", help="JSON object of ScanMatchConfig fields")
     parser.add_argument("--seed", type=int, default=0)
     args = parser.parse_args()
     for name in args.logs.split(","):
-        ratios, headings = step_errors(name, args.recent, args.both_sides, json.loads(args.set),
+        ratios, headings = step_errors(name, args.recent, args.both_sides, args.reverse,
+                                       json.loads(args.set),
                                        np.random.default_rng(args.seed))
         print(f"{name}: {len(ratios)} steps, along-track ratio median {np.median(ratios):.5f} "
               f"mean {ratios.mean():.5f}, heading error {np.degrees(headings.mean()):+.4f} "
