@@ -6,18 +6,22 @@ Usage::
     python scripts/matcher_bias.py --logs freiburg-079 --set '{"icp": "none"}'
     python scripts/matcher_bias.py --logs edmonton --both-sides
     python scripts/matcher_bias.py --logs edmonton --reverse
+    python scripts/matcher_bias.py --logs edmonton --sector 45
 
 The key scans are chosen as ``gtsam-pose-graph`` chooses them. Each key scan ``n`` is
 matched by its ``odometry_matcher`` (``--set`` changes fields of it) against the submap of
 the ``--recent`` key scans before it, placed at their reference poses. ``--both-sides`` adds
 the ``--recent`` after it; ``--reverse`` matches key scan ``n - 1`` against the ``--recent``
-key scans from ``n`` on, in the frame of ``n``. The guess is the reference motion plus
-Gaussian noise (5 cm in x and y, 0.01 rad, seeded). Steps shorter than 0.2 m are left out.
+key scans from ``n`` on, in the frame of ``n``. ``--sector A`` keeps only the query hits
+within A degrees of straight ahead (A < 0: at least |A| degrees off it). The guess is the
+reference motion plus Gaussian noise (5 cm in x and y, 0.01 rad, seeded). Steps shorter
+than 0.2 m are left out.
+
 One line per log: the number of matches kept, the median and mean ratio of the matched to
 the reference motion along the reference direction (below 1: the match falls short), and
-the mean heading error per step, degrees, of the step matched (with ``--reverse`` the step
-backwards, so a bias of the forward step shows with the opposite sign). See
-docs/gtsam-pose-graph.md, "Session 14".
+the mean heading error per step in degrees. With ``--reverse`` that is the step backwards,
+so a bias of the forward step shows with the opposite sign. See docs/gtsam-pose-graph.md,
+"Session 14".
 """
 
 from __future__ import annotations
@@ -37,8 +41,18 @@ from toolkit.scanmatch import ScanMatcher
 MIN_STEP = 0.2
 
 
+def in_sector(points: np.ndarray, sector: float) -> np.ndarray:
+    """The hits (M, 2) within ``sector`` degrees of straight ahead; ``sector < 0``: at least
+    ``-sector`` degrees off it; 0: all of them."""
+    if sector == 0:
+        return points
+    off = np.degrees(np.abs(np.arctan2(points[:, 1], points[:, 0])))
+    return points[off < sector] if sector > 0 else points[off >= -sector]
+
+
 def step_errors(name: str, recent: int, both_sides: bool, reverse: bool, matcher: dict,
-                rng: np.random.Generator) -> tuple[np.ndarray, np.ndarray]:
+                rng: np.random.Generator, sector: float = 0.0
+                ) -> tuple[np.ndarray, np.ndarray]:
     """Along-track ratios (S,) and heading errors (S,) in radians of one log's key steps."""
     config = GtsamPoseGraphConfig()
     log = load_log(name)
@@ -61,7 +75,7 @@ def step_errors(name: str, recent: int, both_sides: bool, reverse: bool, matcher
         submap = frontend.submap(points, reference, members, reference[frame],
                                  match_config.resolution)
         guess = truth + rng.normal(0.0, [0.05, 0.05, 0.01])
-        match = ScanMatcher(submap, match_config).match(points[query], guess)
+        match = ScanMatcher(submap, match_config).match(in_sector(points[query], sector), guess)
         if match.ok:
             ratios.append(float(match.pose[:2] @ truth[:2]) / length**2)
             headings.append(float(se2.wrap_angle(match.pose[2] - truth[2])))
@@ -76,13 +90,16 @@ def main() -> None:
                         help="the submap also holds the key scans after the matched one")
     parser.add_argument("--reverse", action="store_true",
                         help="match each key scan against the key scans after it")
+    parser.add_argument("--sector", type=float, default=0.0,
+                        help="query hits within this many degrees of straight ahead (< 0: "
+                        "at least that far off it)")
     parser.add_argument("--set", default="{}", help="JSON object of ScanMatchConfig fields")
     parser.add_argument("--seed", type=int, default=0)
     args = parser.parse_args()
     for name in args.logs.split(","):
         ratios, headings = step_errors(name, args.recent, args.both_sides, args.reverse,
-                                       json.loads(args.set),
-                                       np.random.default_rng(args.seed))
+                                       json.loads(args.set), np.random.default_rng(args.seed),
+                                       args.sector)
         print(f"{name}: {len(ratios)} steps, along-track ratio median {np.median(ratios):.5f} "
               f"mean {ratios.mean():.5f}, heading error {np.degrees(headings.mean()):+.4f} "
               f"deg per step", flush=True)
