@@ -35,7 +35,7 @@ from backends.gtsam_pose_graph import frontend
 from backends.gtsam_pose_graph.config import GtsamPoseGraphConfig
 from backends.rbpf.benchmark import load_log
 from toolkit import se2
-from toolkit.scanmatch import ScanMatcher
+from toolkit.scanmatch import ScanMatchConfig, ScanMatcher
 
 #: Steps shorter than this have no direction worth measuring along, m.
 MIN_STEP = 0.2
@@ -59,7 +59,7 @@ def step_errors(name: str, recent: int, both_sides: bool, reverse: bool, matcher
     keys = frontend.select_key_scans(log.odometry, config.key_distance, config.key_rotation)
     reference = log.reference.poses[keys]
     points = frontend.key_scan_points(log.scans, keys)
-    match_config = config.odometry_matcher.model_copy(update=matcher)
+    match_config = ScanMatchConfig(**{**config.odometry_matcher.model_dump(), **matcher})
     ratios, headings = [], []
     for n in range(recent + 1, len(keys) - recent):
         members = np.arange(n - recent, n)
@@ -85,7 +85,8 @@ def step_errors(name: str, recent: int, both_sides: bool, reverse: bool, matcher
 def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--logs", default="edmonton", help="comma-separated shared log names")
-    parser.add_argument("--recent", type=int, default=10, help="key scans on each side")
+    parser.add_argument("--recent", type=int, default=10,
+                        help="key scans in the submap before the matched one (and after it)")
     parser.add_argument("--both-sides", action="store_true",
                         help="the submap also holds the key scans after the matched one")
     parser.add_argument("--reverse", action="store_true",
