@@ -65,8 +65,10 @@ def step_errors(name: str, recent: int, both_sides: bool, reverse: bool, matcher
     log = load_log(name)
     keys = frontend.select_key_scans(log.odometry, config.key_distance, config.key_rotation)
     reference = log.reference.poses[keys]
-    match = point_matcher(log, keys, matcher) if kind == "point" else grid_matcher(
-        log, keys, matcher)
+    if kind == "point":
+        match = point_matcher(log, keys, config.odometry_matcher, matcher)
+    else:
+        match = grid_matcher(log, keys, matcher)
     ratios, headings = [], []
     for n in range(recent + 1, len(keys) - recent):
         members = np.arange(n - recent, n)
@@ -87,13 +89,12 @@ def step_errors(name: str, recent: int, both_sides: bool, reverse: bool, matcher
     return np.array(ratios), np.array(headings)
 
 
-def point_matcher(log, keys: np.ndarray, fields: dict):
+def point_matcher(log, keys: np.ndarray, base: ScanMatchConfig, fields: dict):
     """``match(poses, members, frame, query, guess, sector)``: the pose (3,) of key scan
-    ``query`` in the frame of ``frame`` by the pose graph's odometry matcher against the
-    ``members`` at ``poses`` (K, 3), or None where it fails."""
+    ``query`` in the frame of ``frame`` by the matcher ``base`` (with ``fields`` changed)
+    against the ``members`` at ``poses`` (K, 3), or None where it fails."""
     points = frontend.key_scan_points(log.scans, keys)
-    config = ScanMatchConfig(**{**GtsamPoseGraphConfig().odometry_matcher.model_dump(),
-                                **fields})
+    config = ScanMatchConfig(**{**base.model_dump(), **fields})
 
     def match(poses, members, frame, query, guess, sector):
         submap = frontend.submap(points, poses, members, poses[frame], config.resolution)
