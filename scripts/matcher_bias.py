@@ -25,7 +25,11 @@ One line per log: the number of matches kept, the median and mean ratio of the m
 the reference motion along the reference direction (below 1: the match falls short), and
 the mean heading error per step in degrees. With ``--reverse`` that is the step backwards,
 so a bias of the forward step shows with the opposite sign. See docs/gtsam-pose-graph.md,
-"Session 14".
+"Session 14" and "Session 15".
+
+The ratio is against the reference's steps, so the reference's own jitter lowers it: on the
+simulated office loop, reference poses jittered by 1 / 2 cm give 0.998 / 0.992 for a matcher
+that reads 1.000 on the exact poses. It is not a clean measure of a matcher's scale bias.
 """
 
 from __future__ import annotations

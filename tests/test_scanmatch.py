@@ -18,6 +18,7 @@ from toolkit.scanmatch import (
 )
 from toolkit.scanmatch import matcher as matcher_module
 from toolkit.scanmatch.correlative import search
+from toolkit.scanmatch.icp import rigid_fit
 from toolkit.sim import SimulationConfig, simulate
 
 #: Guess error of the accuracy tests: 18 cm and 5.7 degrees, off the search lattice too.
@@ -206,6 +207,35 @@ def test_open3d_icp_agrees_with_point_to_line(a):
     assert metres < 0.01 and degrees < 0.1
 
 
+@pytest.mark.parametrize("a", [0, 180, 400])
+def test_point_to_point_icp_converges_from_a_small_offset(a):
+    ref, query, truth = _pair("office-loop", a)
+    start = se2.compose(truth, np.array([0.06, -0.04, 0.03]))
+    result = icp_refine(ref, query, start, ScanMatchConfig(icp="point_to_point"))
+    metres, degrees = _error(truth, result.pose)
+    # Measured on these pairs: at most 0.6 cm and 0.22 degrees (point-to-line: 0.3 cm and
+    # 0.1 degrees); other pairs reach 2 cm and 0.9 degrees, as pairing samples rather than
+    # surfaces does.
+    assert result.ok and result.iterations > 1
+    assert metres < 0.01 and degrees < 0.3
+    assert np.all(np.linalg.eigvalsh(result.covariance) > 0.0)
+
+
+@settings(max_examples=50, deadline=None)
+@given(st.floats(-2, 2), st.floats(-2, 2), st.floats(-3.1, 3.1), st.integers(0, 10**6))
+def test_rigid_fit_recovers_a_known_motion_and_ignores_zero_weights(x, y, theta, seed):
+    rng = np.random.default_rng(seed)
+    source = rng.uniform(-5, 5, size=(40, 2))
+    motion = np.array([x, y, theta])
+    target = se2.transform_points(motion, source)
+    weights = rng.uniform(0.1, 1.0, size=40)
+    target[:5] += rng.uniform(1, 3, size=(5, 2))  # outliers, given no weight
+    weights[:5] = 0.0
+    fit = rigid_fit(source, target, weights)
+    assert np.allclose(fit[:2], motion[:2], atol=1e-9)
+    assert float(se2.wrap_angle(fit[2] - theta)) == pytest.approx(0.0, abs=1e-9)
+
+
 def _fake_refine(monkeypatch, pose_of):
     """Make the matcher's ICP step return ``pose_of(start)``, claiming a perfect score."""
     def fake(lines, q, start, config):
@@ -276,12 +306,13 @@ def test_covariance_is_larger_along_a_corridor_than_across_it():
 
 # --- degenerate input and config --------------------------------------------------------
 
-@pytest.mark.parametrize("matcher", ["match_scans", "icp_refine", "none"])
+@pytest.mark.parametrize("matcher", ["match_scans", "icp_refine", "point_to_point", "none"])
 def test_too_few_points_is_not_ok_and_keeps_the_guess(matcher):
     ref, query, truth = _pair("office-loop", 0)
     guess = se2.compose(truth, PERTURBATION)
-    config = ScanMatchConfig(icp="none") if matcher == "none" else ScanMatchConfig()
-    run = icp_refine if matcher == "icp_refine" else match_scans
+    config = ScanMatchConfig(icp=matcher) if matcher in ("none", "point_to_point") else (
+        ScanMatchConfig())
+    run = icp_refine if matcher in ("icp_refine", "point_to_point") else match_scans
     for r, q in [(ref, query[:10]), (ref[:10], query), (ref, np.zeros((0, 2))),
                  (np.zeros((0, 2)), query)]:
         result = run(r, q, guess, config)
@@ -311,7 +342,7 @@ def test_config_rejects_unknown_fields_and_bad_values():
     with pytest.raises(ValidationError):
         ScanMatchConfig(resolution=-0.05)
     with pytest.raises(ValidationError):
-        ScanMatchConfig(icp="point_to_point")
+        ScanMatchConfig(icp="point_to_plane")
     assert all(f.description for f in ScanMatchConfig.model_fields.values())
 
 

@@ -36,10 +36,11 @@ class ScanMatchConfig(BaseModel):
                     "the farthest point moves about one fine cell per step (Olson).")
     max_range: float = Field(
         15.0, gt=0, description="Query hits farther than this from the robot are ignored, m.")
-    icp: Literal["point_to_line", "open3d", "none"] = Field(
+    icp: Literal["point_to_line", "point_to_point", "open3d", "none"] = Field(
         "point_to_line",
         description="Refinement after the correlative search: Gauss-Newton point-to-line ICP, "
-                    "open3d point-to-plane ICP on the points lifted to z = 0, or none.")
+                    "closed-form point-to-point ICP, open3d point-to-plane ICP on the points "
+                    "lifted to z = 0, or none.")
     icp_iterations: int = Field(30, ge=1, le=1000, description="Most ICP iterations.")
     icp_max_distance: float = Field(
         0.3, gt=0, le=10, description="ICP correspondence gate: farther pairs are ignored, m.")

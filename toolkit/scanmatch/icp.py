@@ -1,4 +1,4 @@
-"""ICP refinement of a scan match: point-to-line Gauss-Newton, or open3d point-to-plane.
+"""ICP refinement of a scan match: point-to-line Gauss-Newton, point-to-point, or open3d.
 
 Point-to-line: every query point is paired with its nearest reference point within
 ``icp_max_distance``, and the distance to the line through that point along its normal is
@@ -7,6 +7,11 @@ ICRA 2008 (PLICP), solved here by Gauss-Newton on the linearised rotation as in 
 "Linear least-squares optimization for point-to-plane ICP surface registration", 2004, with
 normals from a PCA of each reference point's neighbours and Cauchy weights (scale
 ``sigma``) against outliers that pass the gate.
+
+Point-to-point: the same pairs, and the rigid motion that minimises the weighted squared
+distances between them in closed form (Besl & McKay, "A method for registration of 3-D
+shapes", PAMI 1992; the 2D solution of Arun, Huang & Blostein, PAMI 1987), with the same
+Cauchy weights.
 """
 
 from __future__ import annotations
@@ -86,16 +91,17 @@ def icp_refine(reference: np.ndarray, query: np.ndarray, guess: np.ndarray,
     guess : ndarray, shape (3,)
         Initial relative pose (x, y, theta).
     config : ScanMatchConfig
-        ``icp="open3d"`` uses open3d's point-to-plane ICP (on the same normals); anything
-        else point-to-line.
+        ``icp="open3d"`` uses open3d's point-to-plane ICP (on the same normals),
+        ``"point_to_point"`` :func:`_point_to_point`; anything else point-to-line.
 
     Returns
     -------
     MatchResult
         ``score``: mean ``exp(-d^2 / (2 sigma^2))`` over the query points, ``d`` the distance
         to the nearest reference point; ``covariance``: the inverse Gauss-Newton information
-        of the point-to-line residuals with the search window as a prior; ``ok=False``
-        (pose = guess) with fewer than ``config.min_points`` hits or final pairs.
+        of the residuals (point-to-point ones for ``"point_to_point"``, else point-to-line)
+        with the search window as a prior; ``ok=False`` (pose = guess) with fewer than
+        ``config.min_points`` hits or final pairs.
     """
     return refine(LineCloud.from_points(reference), query, guess, config)
 
@@ -107,11 +113,11 @@ def refine(lines: LineCloud, query: np.ndarray, guess: np.ndarray,
     q = usable_hits(query, config.max_range)
     if len(q) < config.min_points or len(lines) < config.min_points:
         return failed(guess, config)
-    if config.icp == "open3d":
-        pose, iterations = _open3d_icp(lines, q, guess, config)
-    else:
-        pose, iterations = _point_to_line(lines, q, guess, config)
-    hessian, residuals, weights = _linearise(lines, q, pose, config)
+    iterate, linearise = {"open3d": (_open3d_icp, _linearise),
+                          "point_to_point": (_point_to_point, _linearise_points)}.get(
+        config.icp, (_point_to_line, _linearise))
+    pose, iterations = iterate(lines, q, guess, config)
+    hessian, residuals, weights = linearise(lines, q, pose, config)
     if len(residuals) < config.min_points:
         return failed(guess, config)
     covariance = _covariance(hessian, residuals, weights, config)
@@ -120,20 +126,82 @@ def refine(lines: LineCloud, query: np.ndarray, guess: np.ndarray,
     return MatchResult(pose, covariance, score, True, iterations)
 
 
+def _pairs(lines: LineCloud, q: np.ndarray, pose: np.ndarray, config: ScanMatchConfig
+           ) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """The query points at ``pose`` (K, 2) that have a reference point within
+    ``icp_max_distance``, the index (K,) of their nearest one, and the distance (K,), m."""
+    p = se2.transform_points(pose, q)
+    dist, idx = lines.tree.query(p, distance_upper_bound=config.icp_max_distance)
+    pair = np.isfinite(dist)
+    return p[pair], idx[pair], dist[pair]
+
+
 def _linearise(lines: LineCloud, q: np.ndarray, pose: np.ndarray, config: ScanMatchConfig
                ) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
     """Point-to-line residuals ``e`` (K,) of the gated pairs at ``pose``, their Cauchy
     weights (K,), and ``[J^T W J | J^T W e]`` (3, 4) for ``J`` the Jacobian in (x, y, theta)."""
-    p = se2.transform_points(pose, q)
-    dist, idx = lines.tree.query(p, distance_upper_bound=config.icp_max_distance)
-    pair = np.isfinite(dist)
-    n, p = lines.normals[idx[pair]], p[pair]
-    e = np.einsum("ij,ij->i", n, p - lines.points[idx[pair]])
+    p, idx, _ = _pairs(lines, q, pose, config)
+    n = lines.normals[idx]
+    e = np.einsum("ij,ij->i", n, p - lines.points[idx])
     arm = p - pose[:2]
     jac = np.column_stack([n[:, 0], n[:, 1], n[:, 1] * arm[:, 0] - n[:, 0] * arm[:, 1]])
     w = 1.0 / (1.0 + (e / config.sigma) ** 2)
     system = (jac * w[:, None]).T @ np.column_stack([jac, e])
     return system, e, w
+
+
+def _linearise_points(lines: LineCloud, q: np.ndarray, pose: np.ndarray,
+                      config: ScanMatchConfig) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """As :func:`_linearise` for the point-to-point residuals: ``e`` (2K,) the x and y
+    offsets of the gated pairs, their Cauchy weights (2K,) from the pair distance, and
+    ``[J^T W J | J^T W e]`` (3, 4)."""
+    p, idx, dist = _pairs(lines, q, pose, config)
+    e = (p - lines.points[idx]).reshape(-1)
+    arm = p - pose[:2]
+    ones, zeros = np.ones(len(p)), np.zeros(len(p))
+    jac = np.stack([np.column_stack([ones, zeros, -arm[:, 1]]),
+                    np.column_stack([zeros, ones, arm[:, 0]])], axis=1).reshape(-1, 3)
+    w = np.repeat(1.0 / (1.0 + (dist / config.sigma) ** 2), 2)
+    system = (jac * w[:, None]).T @ np.column_stack([jac, e])
+    return system, e, w
+
+
+def _point_to_point(lines: LineCloud, q: np.ndarray, guess: np.ndarray,
+                    config: ScanMatchConfig) -> tuple[np.ndarray, int]:
+    """Point-to-point iterations: pair each query point with its nearest reference point
+    within ``icp_max_distance``, then move by the weighted closed-form rigid fit of the pairs
+    (Arun et al. 1987), Cauchy weights of scale ``sigma`` on the pair distance."""
+    pose = guess.copy()
+    for iteration in range(1, config.icp_iterations + 1):
+        p, idx, dist = _pairs(lines, q, pose, config)
+        if len(p) < 3:
+            return pose, iteration
+        step = rigid_fit(p, lines.points[idx], 1.0 / (1.0 + (dist / config.sigma) ** 2))
+        pose = se2.compose(step, pose)
+        if np.all(np.abs(step) < CONVERGED_STEP):
+            return pose, iteration
+    return pose, config.icp_iterations
+
+
+def rigid_fit(source: np.ndarray, target: np.ndarray, weights: np.ndarray) -> np.ndarray:
+    """The rigid motion ``(x, y, theta)`` (3,) minimising ``sum w_k |T(source_k) -
+    target_k|^2`` (Arun, Huang & Blostein 1987, in 2D: the angle of the weighted
+    cross-covariance).
+
+    Parameters
+    ----------
+    source, target : ndarray, shape (K, 2)
+        Paired points, metres.
+    weights : ndarray, shape (K,)
+        Non-negative, not all zero.
+    """
+    w = weights / weights.sum()
+    ms, mt = w @ source, w @ target
+    s, t = source - ms, target - mt
+    cross = (w[:, None] * s).T @ t
+    theta = np.arctan2(cross[0, 1] - cross[1, 0], cross[0, 0] + cross[1, 1])
+    c, sn = np.cos(theta), np.sin(theta)
+    return np.array([mt[0] - (c * ms[0] - sn * ms[1]), mt[1] - (sn * ms[0] + c * ms[1]), theta])
 
 
 def _point_to_line(lines: LineCloud, q: np.ndarray, guess: np.ndarray,
