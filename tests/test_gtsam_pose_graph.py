@@ -202,6 +202,23 @@ def test_refinement_retries_scans_whose_interpolated_pose_is_far_off(loop):
         GtsamPoseGraphConfig(refine_retry_score=1.5)
 
 
+def test_refinement_finds_a_turn_the_wheels_missed_between_keys(loop):
+    # freiburg-079, scans 800-810: the robot turns 18.5 degrees between two keys and the
+    # wheels do not see it. The refine window must cover that from the interpolated pose.
+    keys = frontend.select_key_scans(loop.odometry, distance=0.3, rotation=0.3)
+    truth = loop.reference.poses
+    missed = truth.copy()
+    inner = np.setdiff1d(np.arange(len(truth)), keys)
+    missed[inner] = se2.compose(truth[inner], np.array([0.0, 0.0, -0.25]))
+    points = frontend.key_scan_points(loop.scans, keys)
+    config = GtsamPoseGraphConfig().refine_matcher
+    refined, count = refine.refine_between_keys(loop.scans, keys, points, truth[keys], missed,
+                                                config)
+    assert count > 0.9 * len(inner)
+    heading = np.abs(se2.wrap_angle(refined[inner, 2] - truth[inner, 2]))
+    assert np.degrees(np.median(heading)) < 0.5
+
+
 def test_wheel_scale_is_learned_from_the_matches():
     # Wheels 5 % short: the matched travel is 1 / 0.95 of the wheel travel.
     short = simulate("office-loop", seed=0, config=SimulationConfig(

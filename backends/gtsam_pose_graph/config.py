@@ -23,7 +23,7 @@ def _odometry_matcher() -> ScanMatchConfig:
 
 
 def _refine_matcher() -> ScanMatchConfig:
-    return ScanMatchConfig(window_xy=0.15, window_theta=0.06, max_range=30.0)
+    return ScanMatchConfig(window_xy=0.15, window_theta=0.35, max_range=30.0)
 
 
 def _odometry_retry() -> ScanMatchConfig:
@@ -62,7 +62,11 @@ class GtsamPoseGraphConfig(BackendConfig):
         "against 0.087 m with 'blend').")
     refine_matcher: ScanMatchConfig = Field(
         default_factory=_refine_matcher,
-        description="Matcher of interpolation 'match', started from the blended pose.")
+        description="Matcher of interpolation 'match', started from the blended pose. Its "
+        "heading window (0.35 rad, as the odometry matcher's) covers the turns the wheels miss "
+        "between keys: on freiburg-079 the laser and the reference turn 18.5 degrees over "
+        "scans 800-810 that the wheels do not; with 0.06 rad those scans kept the wheels' "
+        "heading (ATE 0.0782 m, heading 1.95 degrees RMS, against 0.0761 m and 1.02).")
     refine_retry_score: float | None = Field(
         0.75, ge=0, le=1,
         description="Interpolation 'match': a scan whose match from the blended pose fails or "

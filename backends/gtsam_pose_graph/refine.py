@@ -46,7 +46,9 @@ def refine_between_keys(scans: Scans, keys: np.ndarray, key_points: list[np.ndar
     poses : ndarray, shape (N, 3)
         Interpolated pose of every step (key steps at their key poses).
     config : ScanMatchConfig
-        The matcher; its window should cover the interpolation error (a few cm).
+        The matcher; its window should cover the interpolation error: a few cm, and in
+        heading the turns the wheel odometry misses between keys (up to 18.5 degrees on
+        freiburg-079).
     neighbours : int
         Key scans on either side of the interval that make up its submap.
     min_score : float
