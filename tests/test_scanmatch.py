@@ -360,3 +360,16 @@ def test_small_benchmark_run(shared_data):
     assert out["matches_per_s"] == pytest.approx(1e3 / out["ms_per_match"])
     assert out["correlative_matches_per_s"] > 0 and 0.3 < out["median_score"] <= 1.0
     assert out["median_error_m"] < out["odometry_median_error_m"]
+
+
+@pytest.mark.parametrize("icp", ["point_to_line", "point_to_point"])
+def test_icp_needs_min_points_pairs_not_residuals(icp):
+    # 30 query hits on the reference's walls, 30 in its free space near the robot: 60 hits
+    # but 30 pairs. Point-to-point has two residuals per pair; the pairs must count.
+    ref, query, truth = _pair("office-loop", 0)
+    free = np.column_stack([np.linspace(0.1, 0.3, 30), np.zeros(30)])
+    near = np.hypot(*(se2.transform_points(truth, free)[:, None] - ref[None]).transpose(2, 0, 1))
+    assert near.min() > ScanMatchConfig().icp_max_distance
+    both = np.vstack([query[:30], free])
+    assert icp_refine(ref, both, truth, ScanMatchConfig(icp=icp, min_points=25)).ok
+    assert not icp_refine(ref, both, truth, ScanMatchConfig(icp=icp, min_points=40)).ok

@@ -113,12 +113,13 @@ def refine(lines: LineCloud, query: np.ndarray, guess: np.ndarray,
     q = usable_hits(query, config.max_range)
     if len(q) < config.min_points or len(lines) < config.min_points:
         return failed(guess, config)
-    iterate, linearise = {"open3d": (_open3d_icp, _linearise),
-                          "point_to_point": (_point_to_point, _linearise_points)}.get(
-        config.icp, (_point_to_line, _linearise))
+    # (iterations, linearisation, residuals per pair)
+    iterate, linearise, per_pair = {"open3d": (_open3d_icp, _linearise, 1),
+                                    "point_to_point": (_point_to_point, _linearise_points, 2)
+                                    }.get(config.icp, (_point_to_line, _linearise, 1))
     pose, iterations = iterate(lines, q, guess, config)
     hessian, residuals, weights = linearise(lines, q, pose, config)
-    if len(residuals) < config.min_points:
+    if len(residuals) < per_pair * config.min_points:
         return failed(guess, config)
     covariance = _covariance(hessian, residuals, weights, config)
     nearest = lines.tree.query(se2.transform_points(pose, q))[0]
