@@ -310,8 +310,8 @@ def test_covariance_is_larger_along_a_corridor_than_across_it():
 def test_too_few_points_is_not_ok_and_keeps_the_guess(matcher):
     ref, query, truth = _pair("office-loop", 0)
     guess = se2.compose(truth, PERTURBATION)
-    config = ScanMatchConfig(icp=matcher) if matcher in ("none", "point_to_point") else (
-        ScanMatchConfig())
+    config = ScanMatchConfig(icp=matcher if matcher in ("none", "point_to_point")
+                             else "point_to_line")
     run = icp_refine if matcher in ("icp_refine", "point_to_point") else match_scans
     for r, q in [(ref, query[:10]), (ref[:10], query), (ref, np.zeros((0, 2))),
                  (np.zeros((0, 2)), query)]:

@@ -137,6 +137,11 @@ def _pairs(lines: LineCloud, q: np.ndarray, pose: np.ndarray, config: ScanMatchC
     return p[pair], idx[pair], dist[pair]
 
 
+def _cauchy_weights(residuals: np.ndarray, sigma: float) -> np.ndarray:
+    """Cauchy (IRLS) weights ``1 / (1 + (r / sigma)^2)`` of residuals or distances (K,), m."""
+    return 1.0 / (1.0 + (residuals / sigma) ** 2)
+
+
 def _linearise(lines: LineCloud, q: np.ndarray, pose: np.ndarray, config: ScanMatchConfig
                ) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
     """Point-to-line residuals ``e`` (K,) of the gated pairs at ``pose``, their Cauchy
@@ -146,7 +151,7 @@ def _linearise(lines: LineCloud, q: np.ndarray, pose: np.ndarray, config: ScanMa
     e = np.einsum("ij,ij->i", n, p - lines.points[idx])
     arm = p - pose[:2]
     jac = np.column_stack([n[:, 0], n[:, 1], n[:, 1] * arm[:, 0] - n[:, 0] * arm[:, 1]])
-    w = 1.0 / (1.0 + (e / config.sigma) ** 2)
+    w = _cauchy_weights(e, config.sigma)
     system = (jac * w[:, None]).T @ np.column_stack([jac, e])
     return system, e, w
 
@@ -162,7 +167,7 @@ def _linearise_points(lines: LineCloud, q: np.ndarray, pose: np.ndarray,
     ones, zeros = np.ones(len(p)), np.zeros(len(p))
     jac = np.stack([np.column_stack([ones, zeros, -arm[:, 1]]),
                     np.column_stack([zeros, ones, arm[:, 0]])], axis=1).reshape(-1, 3)
-    w = np.repeat(1.0 / (1.0 + (dist / config.sigma) ** 2), 2)
+    w = np.repeat(_cauchy_weights(dist, config.sigma), 2)
     system = (jac * w[:, None]).T @ np.column_stack([jac, e])
     return system, e, w
 
@@ -177,7 +182,7 @@ def _point_to_point(lines: LineCloud, q: np.ndarray, guess: np.ndarray,
         p, idx, dist = _pairs(lines, q, pose, config)
         if len(p) < 3:
             return pose, iteration
-        step = rigid_fit(p, lines.points[idx], 1.0 / (1.0 + (dist / config.sigma) ** 2))
+        step = rigid_fit(p, lines.points[idx], _cauchy_weights(dist, config.sigma))
         pose = se2.compose(step, pose)
         if np.all(np.abs(step) < CONVERGED_STEP):
             return pose, iteration
