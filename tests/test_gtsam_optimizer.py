@@ -104,15 +104,17 @@ def test_lm_pulls_the_square_to_the_truth_and_isam2_agrees():
     assert isam2.final_error == pytest.approx(lm.final_error, rel=1e-6)
 
 
-@pytest.mark.parametrize("robust, within", [("huber", 0.2), ("cauchy", 0.05)])
-def test_robust_kernel_resists_a_false_loop(robust, within):
-    """Huber still pulls linearly on a 560 σ outlier (RMSE 0.20 m here); Cauchy all but
-    ignores it (0.05 m, as without it). Without a kernel: 2.35 m."""
+@pytest.mark.parametrize("robust, robust_k, within", [
+    ("huber", None, 0.2), ("cauchy", None, 0.05), ("dcs", 10.0, 0.05)])
+def test_robust_kernel_resists_a_false_loop(robust, robust_k, within):
+    """Huber still pulls linearly on a 560 σ outlier (RMSE 0.20 m here); Cauchy and dynamic
+    covariance scaling with Φ = 10 all but ignore it (0.05 m, as without it; DCS with the
+    paper's Φ = 1: 0.17 m, as it also scales down the true loops). Without a kernel: 2.35 m."""
     clean, truth = _square_problem()
     broken, _ = _square_problem(false_loop=True)
     good = _position_rmse(optimize(clean).poses, truth)
     plain = _position_rmse(optimize(broken).poses, truth)
-    kept = _position_rmse(optimize(broken, robust=robust).poses, truth)
+    kept = _position_rmse(optimize(broken, robust=robust, robust_k=robust_k).poses, truth)
     assert plain > 10 * good and plain > 1.0
     assert kept < plain / 5 and kept < good + within
 

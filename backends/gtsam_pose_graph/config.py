@@ -239,15 +239,20 @@ class GtsamPoseGraphConfig(BackendConfig):
         description="Most query hits (fraction) allowed where the old submap's beams saw free "
         "space. True loops on the shared logs: 99th percentile 0.11-0.17 (aces has the most, "
         "glass and people); the false ones on the simulated office loop: 0.11-0.18.")
-    robust: Literal["none", "huber", "cauchy"] = Field(
+    robust: Literal["none", "huber", "cauchy", "dcs"] = Field(
         "cauchy",
         description="M-estimator on the loop edges, so that a false loop does not wreck the "
         "graph (Agarwal et al., 'Robust map optimization using dynamic covariance scaling', "
-        "ICRA 2013; Sunderhauf & Protzel, IROS 2012, for the problem).")
+        "ICRA 2013; Sunderhauf & Protzel, IROS 2012, for the problem). 'dcs' is Agarwal et "
+        "al.'s dynamic covariance scaling, each loop's information scaled by "
+        "min(1, 2 phi / (phi + chi2)) squared (gtsam's mEstimator.DCS). With the paper's phi "
+        "= 1 it scales down true loops too (fhw 0.518 m against Cauchy's 0.163); with phi = "
+        "10 or 100 it is level with Cauchy (session 16).")
     robust_k: float | None = Field(
         None, gt=0,
-        description="Its threshold in sigma; None: gtsam's 95 %-efficiency value (Huber "
-        "1.345, Cauchy 2.3849).")
+        description="Its threshold: Huber and Cauchy in sigma, None giving gtsam's 95 "
+        "%-efficiency value (1.345, 2.3849); DCS its phi in chi-square units, None giving "
+        "the paper's 1.")
     # Optimisation.
     optimizer: Literal["lm", "isam2"] = Field(
         "lm",

@@ -30,7 +30,7 @@ from toolkit import se2
 from toolkit.optional import require
 from toolkit.types import PoseGraph
 
-Robust = Literal["none", "huber", "cauchy"]
+Robust = Literal["none", "huber", "cauchy", "dcs"]
 RobustOn = Literal["loops", "all"]
 KINDS = ("odometry", "loop")
 
@@ -38,8 +38,10 @@ PRIOR_INFORMATION = np.diag([1e6, 1e6, 1e8])
 """Information of the prior on the first node: σ = 1 mm, 1 mm, 0.1 mrad (x, y, theta)."""
 EQUIVALENCE_INFORMATION = np.diag([1e6, 1e6, 1e8])
 """Information of the identity between-factor that ties an ``EQUIV`` pair (``"tie"``)."""
-ROBUST_K = {"huber": 1.345, "cauchy": 2.3849}
-"""Default M-estimator thresholds (95 % asymptotic efficiency on Gaussian noise), in σ."""
+ROBUST_K = {"huber": 1.345, "cauchy": 2.3849, "dcs": 1.0}
+"""Default M-estimator thresholds: Huber and Cauchy at 95 % asymptotic efficiency on Gaussian
+noise, in σ; for dynamic covariance scaling, Φ = 1 in χ² units, the value of Agarwal et al.,
+"Robust map optimization using dynamic covariance scaling", ICRA 2013."""
 
 
 @dataclass(eq=False)
@@ -152,13 +154,14 @@ class _NoiseModels:
 
     def __init__(self, gtsam: Any, robust: Robust, robust_k: float | None) -> None:
         if robust not in ("none", *ROBUST_K):
-            raise ValueError(f"robust must be 'none', 'huber' or 'cauchy', got {robust!r}")
+            raise ValueError(f"robust must be 'none', 'huber', 'cauchy' or 'dcs', got {robust!r}")
         self._gtsam, self._cache = gtsam, {}
         self._estimator = None
         if robust != "none":
             k = ROBUST_K[robust] if robust_k is None else float(robust_k)
             family = {"huber": gtsam.noiseModel.mEstimator.Huber,
-                      "cauchy": gtsam.noiseModel.mEstimator.Cauchy}[robust]
+                      "cauchy": gtsam.noiseModel.mEstimator.Cauchy,
+                      "dcs": gtsam.noiseModel.mEstimator.DCS}[robust]
             self._estimator = family.Create(k)
 
     def get(self, information: np.ndarray, robustify: bool) -> Any:
@@ -185,10 +188,11 @@ def build_factor_graph(
     Parameters
     ----------
     problem : GraphProblem
-    robust : {"none", "huber", "cauchy"}
+    robust : {"none", "huber", "cauchy", "dcs"}
         M-estimator wrapped around the Gaussian noise of the robustified edges.
     robust_k : float, optional
-        Its threshold in whitened units (σ); default :data:`ROBUST_K`.
+        Its threshold: in whitened units (σ) for Huber and Cauchy, Φ in χ² units for DCS;
+        default :data:`ROBUST_K`.
     robust_on : {"loops", "all"}
         Robustify loop edges only, or every between-factor (never the prior).
 
