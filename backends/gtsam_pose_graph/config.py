@@ -14,6 +14,7 @@ from typing import Literal
 
 from pydantic import Field
 
+from backends.gtsam_pose_graph.optimizer import Robust
 from toolkit.backend import BackendConfig
 from toolkit.scanmatch import ScanMatchConfig
 
@@ -239,7 +240,7 @@ class GtsamPoseGraphConfig(BackendConfig):
         description="Most query hits (fraction) allowed where the old submap's beams saw free "
         "space. True loops on the shared logs: 99th percentile 0.11-0.17 (aces has the most, "
         "glass and people); the false ones on the simulated office loop: 0.11-0.18.")
-    robust: Literal["none", "huber", "cauchy", "dcs"] = Field(
+    robust: Robust = Field(
         "cauchy",
         description="M-estimator on the loop edges, so that a false loop does not wreck the "
         "graph (Agarwal et al., 'Robust map optimization using dynamic covariance scaling', "

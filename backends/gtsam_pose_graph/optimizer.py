@@ -154,7 +154,8 @@ class _NoiseModels:
 
     def __init__(self, gtsam: Any, robust: Robust, robust_k: float | None) -> None:
         if robust not in ("none", *ROBUST_K):
-            raise ValueError(f"robust must be 'none', 'huber', 'cauchy' or 'dcs', got {robust!r}")
+            names = ", ".join(repr(name) for name in ("none", *ROBUST_K))
+            raise ValueError(f"robust must be one of {names}, got {robust!r}")
         self._gtsam, self._cache = gtsam, {}
         self._estimator = None
         if robust != "none":
