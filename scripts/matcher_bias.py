@@ -24,7 +24,7 @@ fields).
 One line per log: the number of matches kept, the median and mean ratio of the matched to
 the reference motion along the reference direction (below 1: the match falls short), and
 the mean heading error per step in degrees. With ``--reverse`` that is the step backwards,
-so a bias of the forward step shows with the opposite sign. See docs/gtsam-pose-graph.md,
+so a bias of the forward step shows with the opposite sign. See docs/gtsam-pose-graph-log.md,
 "Session 14" and "Session 15".
 
 The ratio is against the reference's steps, so the reference's own jitter lowers it: on the
