@@ -6,7 +6,8 @@ Usage::
     python scripts/edge_oracle.py RUN_DIR --motions results/quickstart/runs/freiburg-079/rbpf/seed-0-*
 
 ``RUN_DIR`` is one run folder of ``slamkit run``: its ``graph.g2o`` (the final pose graph over
-the key scans, vertex ids = log steps) and ``reference.tum``. The edges are told apart as the
+the key scans, vertex ids = log steps) and ``reference.tum``. (A rerun after a config change
+leaves a second folder per seed; ``ls -dt`` puts the newest first.) The edges are told apart as the
 backend adds them: an edge between key nodes that are not adjacent is a loop; of the edges
 between adjacent nodes the first is the scan match and the second, if any, the wheel
 odometry (where the match failed, the wheel edge is the only one and counts as the match;
