@@ -14,8 +14,9 @@ odometry (where the match failed, the wheel edge is the only one and counts as t
 the run's ``odometry_fallbacks`` diagnostic says how often).
 
 The graph is optimised again with the backend's own path (:func:`optimizer.optimize`,
-Levenberg-Marquardt, Cauchy on loops, the exported information matrices, from the exported
-poses), once as it is and once per variant:
+Levenberg-Marquardt, the run's ``robust`` kernel and ``robust_k`` on loops from its
+``config.yaml``, the exported information matrices, from the exported poses), once as it is
+and once per variant:
 
 - ``reference <kind>``: the measurements of that kind replaced by the reference's relative
   poses (the reference jitters by a few cm, so this is an oracle, not the truth);
@@ -35,8 +36,10 @@ import json
 from pathlib import Path
 
 import numpy as np
+import yaml
 
 from backends.gtsam_pose_graph import optimizer
+from backends.gtsam_pose_graph.config import GtsamPoseGraphConfig
 from evaluation.ate import ate
 from toolkit import se2
 from toolkit.io.g2o import read_pose_graph
@@ -70,12 +73,24 @@ def relative_poses(poses: np.ndarray, edges: np.ndarray) -> np.ndarray:
     return se2.between(poses[edges[:, 0]], poses[edges[:, 1]])
 
 
-def key_ate(graph: PoseGraph, measurements: np.ndarray, reference: Trajectory) -> float:
+def run_config(run_dir: Path) -> GtsamPoseGraphConfig:
+    """The backend config of a run folder (its ``config.yaml``; the defaults if absent)."""
+    path = run_dir / "config.yaml"
+    if not path.exists():
+        return GtsamPoseGraphConfig()
+    params = (yaml.safe_load(path.read_text()).get("backend") or {}).get("params") or {}
+    return GtsamPoseGraphConfig(**params)
+
+
+def key_ate(graph: PoseGraph, measurements: np.ndarray, reference: Trajectory,
+            config: GtsamPoseGraphConfig = GtsamPoseGraphConfig()) -> float:
     """ATE RMSE (m) of the key poses after re-optimising ``graph`` with ``measurements``
-    (E, 3), against the ``reference`` rows at the vertex ids (log steps)."""
+    (E, 3) under ``config``'s robust kernel, against the ``reference`` rows at the vertex
+    ids (log steps)."""
     swapped = PoseGraph(graph.ids, graph.poses, graph.edges, measurements, graph.information,
                         name=graph.name)
-    result = optimizer.optimize(optimizer.from_pose_graph(swapped), robust="cauchy")
+    result = optimizer.optimize(optimizer.from_pose_graph(swapped), robust=config.robust,
+                                robust_k=config.robust_k)
     ids = np.asarray(graph.ids)
     order = np.argsort(ids)
     estimate = Trajectory(reference.stamps[ids[order]], result.poses[order])
@@ -84,24 +99,24 @@ def key_ate(graph: PoseGraph, measurements: np.ndarray, reference: Trajectory) -
 
 
 def variants(graph: PoseGraph, reference: Trajectory, motions: Trajectory | None,
-             scales: list[float]) -> dict[str, float]:
+             scales: list[float], config: GtsamPoseGraphConfig = GtsamPoseGraphConfig()
+             ) -> dict[str, float]:
     """ATE of each variant by name (see the module docstring)."""
     kinds = edge_kinds(graph)
-    steps = graph.edges
     base = graph.measurements
-    found = {"re-optimised": key_ate(graph, base, reference)}
-    truth = relative_poses(reference.poses, steps)
+
+    def swapped(kind: str, replacement: np.ndarray) -> float:
+        chosen = np.where((kinds == kind)[:, None], replacement, base)
+        return key_ate(graph, chosen, reference, config)
+
+    found = {"re-optimised": key_ate(graph, base, reference, config)}
+    truth = relative_poses(reference.poses, graph.edges)
     for kind in KINDS:
-        found[f"reference {kind}"] = key_ate(
-            graph, np.where((kinds == kind)[:, None], truth, base), reference)
+        found[f"reference {kind}"] = swapped(kind, truth)
     if motions is not None:
-        other = relative_poses(motions.poses, steps)
-        found["motions match"] = key_ate(
-            graph, np.where((kinds == "match")[:, None], other, base), reference)
+        found["motions match"] = swapped("match", relative_poses(motions.poses, graph.edges))
     for s in scales:
-        scaled = base * np.array([s, s, 1.0])
-        found[f"match x {s}"] = key_ate(
-            graph, np.where((kinds == "match")[:, None], scaled, base), reference)
+        found[f"match x {s}"] = swapped("match", base * np.array([s, s, 1.0]))
     return found
 
 
@@ -122,7 +137,9 @@ def main() -> None:
     counts = {kind: int((kinds == kind).sum()) for kind in KINDS}
     print(f"{args.run_dir}: {len(graph.ids)} key nodes, edges {json.dumps(counts)}")
     scales = [float(s) for s in args.scales.split(",") if s]
-    for name, value in variants(graph, reference, motions, scales).items():
+    config = run_config(args.run_dir)
+    print(f"  robust {config.robust}, robust_k {config.robust_k}")
+    for name, value in variants(graph, reference, motions, scales, config).items():
         print(f"  {name:20s} {value:.4f}")
 
 

@@ -73,3 +73,12 @@ def test_swapping_the_short_matches_for_the_truth_removes_the_error():
     assert found[f"match x {1 / MATCH_SCALE}"] < 1e-3  # the wheel-only step is scaled too
     assert found["reference wheel"] == pytest.approx(found["re-optimised"], abs=1e-6)
     assert found["reference loop"] == pytest.approx(found["re-optimised"], abs=1e-6)
+
+
+def test_the_robust_kernel_comes_from_the_run_folder(tmp_path):
+    oracle = _oracle()
+    assert oracle.run_config(tmp_path).robust == "cauchy"  # no config.yaml: the defaults
+    (tmp_path / "config.yaml").write_text(
+        "backend:\n  name: gtsam-pose-graph\n  params: {robust: huber, robust_k: 2.5}\n")
+    config = oracle.run_config(tmp_path)
+    assert (config.robust, config.robust_k) == ("huber", 2.5)
