@@ -52,18 +52,18 @@ KINDS = ("match", "wheel", "loop")
 def edge_kinds(graph: PoseGraph) -> np.ndarray:
     """``"match"``, ``"wheel"`` or ``"loop"`` for each edge (E,), as described above.
 
-    Key nodes are adjacent when no other vertex id lies between theirs.
+    Loops are the edges that :func:`optimizer.from_pose_graph` calls loops (and so robustifies).
     """
-    rank = np.searchsorted(np.sort(graph.ids), graph.edges)
+    odometry = optimizer.from_pose_graph(graph).kinds == "odometry"
     kinds, seen = [], set()
-    for (i, j), (a, b) in zip(rank, graph.edges):
-        if abs(int(j) - int(i)) != 1:
+    for (a, b), is_odometry in zip(graph.edges.tolist(), odometry):
+        if not is_odometry:
             kinds.append("loop")
-        elif (int(a), int(b)) in seen:
+        elif (a, b) in seen:
             kinds.append("wheel")
         else:
             kinds.append("match")
-            seen.add((int(a), int(b)))
+            seen.add((a, b))
     return np.array(kinds)
 
 
