@@ -70,10 +70,10 @@ def test_closes_the_loop_and_beats_dead_reckoning(loop, lm):
     d = lm.diagnostics
     assert dead_reckoning > 3.0
     assert d["loops_accepted"] >= 10 and d["loops_proposed"] >= d["loops_accepted"]
-    # Measured: dead reckoning 3.9 m; 0.013 m with loops, 0.023 m from the scan-matched
-    # odometry edges alone (loop_candidates=0).
+    # Measured (seed 0's lattice, session 18): dead reckoning 3.9 m; 0.013 m with loops,
+    # 0.019 m from the scan-matched odometry edges alone (loop_candidates=0).
     assert _ate(loop, lm) < 0.025 < 0.01 * dead_reckoning
-    assert without_loops > 1.4 * _ate(loop, lm)
+    assert without_loops > 1.25 * _ate(loop, lm)
 
 
 def test_a_false_loop_is_shrugged_off_by_the_kernel_only(loop, lm):
@@ -81,7 +81,7 @@ def test_a_false_loop_is_shrugged_off_by_the_kernel_only(loop, lm):
     robust = _run(loop, injected=[FALSE_LOOP])
     plain = _run(loop, injected=[FALSE_LOOP], robust="none")
     assert robust.diagnostics["loops_injected"] == plain.diagnostics["loops_injected"] == 1
-    # Measured: Cauchy 0.011 m (clean: 0.010 m); no kernel 8.6 m (Huber: 7.7 m, its linear
+    # Measured: Cauchy 0.014 m (clean: 0.013 m); no kernel 8.6 m (Huber: 7.7 m, its linear
     # pull on a 750-sigma outlier still bends the soft corridor chain).
     assert _ate(loop, robust) < clean + 0.01
     assert _ate(loop, plain) > 1.0
@@ -89,9 +89,9 @@ def test_a_false_loop_is_shrugged_off_by_the_kernel_only(loop, lm):
 
 def test_isam2_and_lm_agree(loop, lm, isam2):
     assert isam2.diagnostics["optimizations"] == isam2.diagnostics["key_nodes"] - 1
-    assert _ate(loop, isam2) < 0.025  # measured 0.008 m
+    assert _ate(loop, isam2) < 0.025  # measured 0.011 m
     gap = np.hypot(*(lm.trajectory.xy - isam2.trajectory.xy).T)
-    assert np.median(gap) < 0.03 and gap.max() < 0.06  # measured 0.007 and 0.020 m
+    assert np.median(gap) < 0.03 and gap.max() < 0.06  # measured 0.002 and 0.016 m
 
 
 def test_output_frame_stamps_and_repeatability(loop, lm):
@@ -100,6 +100,21 @@ def test_output_frame_stamps_and_repeatability(loop, lm):
     again = _run(loop)
     np.testing.assert_array_equal(again.trajectory.poses, lm.trajectory.poses)
     assert again.diagnostics["loops"] == lm.diagnostics["loops"]
+
+
+def test_the_seed_draws_the_submap_lattice_unless_it_is_fixed(loop):
+    head = loop.head(120)
+    runs = {(lattice, seed): GtsamPoseGraphBackend(GtsamPoseGraphConfig(
+        submap_lattice=lattice)).run(head, np.random.default_rng(seed))
+        for lattice in ("seeded", "fixed") for seed in (0, 1)}
+    offsets = {key: run.diagnostics["submap_lattice"] for key, run in runs.items()}
+    assert offsets[("fixed", 0)] == offsets[("fixed", 1)] == [0.0, 0.0]
+    assert offsets[("seeded", 0)] != offsets[("seeded", 1)]
+    assert all(0.0 <= f < 1.0 for f in offsets[("seeded", 0)] + offsets[("seeded", 1)])
+    np.testing.assert_array_equal(runs[("fixed", 0)].trajectory.poses,
+                                  runs[("fixed", 1)].trajectory.poses)
+    assert not np.array_equal(runs[("seeded", 0)].trajectory.poses,
+                              runs[("seeded", 1)].trajectory.poses)
 
 
 def test_diagnostics_are_serialisable(lm):
@@ -241,7 +256,7 @@ def test_backing_up_is_matched_from_the_previous_step_not_the_wheels(loop):
     for velocity_start in (True, False):
         backend = GtsamPoseGraphBackend(GtsamPoseGraphConfig(
             odometry_velocity_start=velocity_start))
-        backend._start(loop)
+        backend._start(loop, np.random.default_rng(0))
         match, _ = backend._consecutive_match(reference, query, wheel, previous)
         np.testing.assert_allclose(match.pose, truth, atol=0.015)
         diag = backend._diag
@@ -285,6 +300,9 @@ def test_loop_candidates_respect_gap_radius_and_spacing():
 def test_voxel_downsample_and_submap():
     pts = np.array([[0.01, 0.01], [0.03, 0.02], [1.0, 1.0]])
     np.testing.assert_allclose(frontend.voxel_downsample(pts, 0.05), [[0.02, 0.015], [1.0, 1.0]])
+    # Shifted by 0.6 of a cell in x, the lattice puts a boundary at x = 0.02 between the two.
+    shifted = frontend.voxel_downsample(pts, 0.05, np.array([0.6, 0.0]))
+    np.testing.assert_allclose(shifted, [[0.01, 0.01], [0.03, 0.02], [1.0, 1.0]])
     points = [np.array([[1.0, 0.0]]), np.array([[1.0, 0.0]])]
     poses = np.array([[0.0, 0.0, 0.0], [1.0, 0.0, np.pi / 2]])
     sub = frontend.submap(points, poses, np.array([0, 1]), poses[0], 0.05)

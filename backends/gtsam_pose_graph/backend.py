@@ -83,7 +83,10 @@ class GtsamPoseGraphBackend(Backend):
             cfg.covariance_extent_theta, cfg.covariance_points)
 
     def run(self, log: Log, rng: np.random.Generator, progress: Progress | None = None) -> Estimate:
-        """Build and optimise the graph; every log step gets a pose (no randomness used).
+        """Build and optimise the graph; every log step gets a pose.
+
+        The one random choice is the offset of the submaps' voxel lattice
+        (``submap_lattice: seeded``), drawn from ``rng``.
 
         Diagnostics: ``key_nodes``, ``key_steps`` (log step of each node), ``loops_proposed``
         (candidate matches tried), ``loops_accepted``, ``loops`` (``[i, j, score]`` per
@@ -93,6 +96,7 @@ class GtsamPoseGraphBackend(Backend):
         ``wheel_edges_gated``, ``wheel_scale`` (the last scale applied to the wheel
         odometry, 1 if none), ``optimizations``, ``iterations``, ``initial_error`` and
         ``final_error`` (gtsam's graph error at the front end's poses and at the result),
+        ``submap_lattice`` (the lattice offset, cells),
         ``scans_refined`` (with ``interpolation: match``: scans between keys whose match was
         kept),
         ``seconds`` (wall time of the whole run), ``config``.
@@ -101,7 +105,7 @@ class GtsamPoseGraphBackend(Backend):
         if log.scans is None:
             raise NotApplicableError("gtsam-pose-graph needs laser scans")
         require("gtsam")
-        keys, wheel = self._start(log)
+        keys, wheel = self._start(log, rng)
         graph = GrowingGraph(self.config, log.initial_pose, len(keys))
         for n in range(1, len(keys)):
             self._add_key_node(graph, n, wheel[n - 1])
@@ -109,9 +113,11 @@ class GtsamPoseGraphBackend(Backend):
                 progress(n, len(keys) - 1)
         return self._finish(log, keys, graph, started)
 
-    def _start(self, log: Log) -> tuple[np.ndarray, np.ndarray]:
+    def _start(self, log: Log, rng: np.random.Generator) -> tuple[np.ndarray, np.ndarray]:
         """Key steps (K,), wheel odometry between key scans (K - 1, 3); the per-run state."""
         cfg = self.config
+        self._lattice = (rng.uniform(0.0, 1.0, 2) if cfg.submap_lattice == "seeded"
+                         else np.zeros(2))
         keys = frontend.select_key_scans(log.odometry, cfg.key_distance, cfg.key_rotation)
         dead_reckoning = se2.chain(np.zeros(3), log.odometry)
         wheel = se2.between(dead_reckoning[keys[:-1]], dead_reckoning[keys[1:]])
@@ -122,7 +128,8 @@ class GtsamPoseGraphBackend(Backend):
             "loops_proposed": 0, "loops": [], "loop_verdicts": dict.fromkeys(VERDICTS, 0),
             "loops_injected": 0, "odometry_fallbacks": 0, "odometry_retries": 0,
             "odometry_velocity_starts": 0,
-            "wheel_edges_gated": 0, "wheel_scale": 1.0}
+            "wheel_edges_gated": 0, "wheel_scale": 1.0,
+            "submap_lattice": self._lattice.tolist()}
         self._wheel_ratios: list[float] = []
         return keys, wheel
 
@@ -139,7 +146,8 @@ class GtsamPoseGraphBackend(Backend):
         if cfg.interpolation == "match":
             poses, diag["scans_refined"] = refine.refine_between_keys(
                 log.scans, keys, self._points, key_poses, poses, cfg.refine_matcher,
-                cfg.refine_neighbours, cfg.odometry_min_score, cfg.refine_retry_score)
+                cfg.refine_neighbours, cfg.odometry_min_score, cfg.refine_retry_score,
+                self._lattice)
         diag.update(figures, key_nodes=int(len(keys)), key_steps=keys.tolist(),
                     loops_accepted=len(diag["loops"]), optimizations=graph.optimizations,
                     seconds=time.perf_counter() - started, config=self.config.model_dump())
@@ -173,7 +181,7 @@ class GtsamPoseGraphBackend(Backend):
         members = frontend.submap_members(self._travelled, n, cfg.submap_scans,
                                           cfg.submap_history, cfg.submap_history_step)
         reference = frontend.submap(self._points, graph.poses, members, graph.poses[n - 1],
-                                    cfg.odometry_matcher.resolution)
+                                    cfg.odometry_matcher.resolution, self._lattice)
         velocity = se2.between(graph.poses[n - 2], graph.poses[n - 1]) if n >= 2 else None
         match, covariance = self._consecutive_match(reference, self._points[n], wheel, velocity)
         wheel_information = matching.diagonal_information(cfg.wheel_sigma_xy,
@@ -314,7 +322,7 @@ class GtsamPoseGraphBackend(Backend):
         """
         cfg, matcher, query = self.config, self._matcher, self._points[n]
         reference = frontend.submap(self._points, graph.poses, self._loop_members(i, n),
-                                    graph.poses[i], cfg.loop_matcher.resolution)
+                                    graph.poses[i], cfg.loop_matcher.resolution, self._lattice)
         guess = se2.between(graph.poses[i], graph.poses[n])
         search = cfg.loop_search.model_copy(
             update={"window_xy": float(window[0]), "window_theta": float(window[1])})
@@ -346,7 +354,7 @@ class GtsamPoseGraphBackend(Backend):
         cfg = self.config
         members = np.arange(max(0, n - cfg.submap_scans), n + 1)
         reference = frontend.submap(self._points, graph.poses, members, graph.poses[n],
-                                    cfg.loop_matcher.resolution)
+                                    cfg.loop_matcher.resolution, self._lattice)
         expected = se2.inverse(match.pose)
         back, _ = self._matcher.search(reference, self._points[i], expected, cfg.loop_matcher)
         miss = se2.between(expected, back.pose)

@@ -90,6 +90,13 @@ class GtsamPoseGraphConfig(BackendConfig):
         "walls of an open hall) holds the heading where there are no loops, m.")
     submap_history_step: float = Field(
         5.0, gt=0, description="See submap_history, m.")
+    submap_lattice: Literal["seeded", "fixed"] = Field(
+        "seeded",
+        description="Where the voxel lattice that downsamples every submap lies: 'seeded' "
+        "draws its offset (a fraction of a cell in x and y, once per run) from the run's "
+        "random generator, so that the seeds sample how far the result moves when other "
+        "points share a voxel (edmonton 0.126-0.351 m over six offsets, session 18); "
+        "'fixed', a corner at the submap frame's origin, the same run for every seed.")
     odometry_matcher: ScanMatchConfig = Field(
         default_factory=_odometry_matcher,
         description="Matcher of a new key scan against that submap, started from the wheel "

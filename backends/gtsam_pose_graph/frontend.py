@@ -60,15 +60,27 @@ def key_scan_points(scans: Scans, keys: np.ndarray) -> list[np.ndarray]:
     return [scans.points(int(k)) for k in keys]
 
 
-def voxel_downsample(points: np.ndarray, voxel: float) -> np.ndarray:
+def voxel_downsample(points: np.ndarray, voxel: float,
+                     lattice: np.ndarray | None = None) -> np.ndarray:
     """The mean of the points in each ``voxel`` x ``voxel`` cell, shape (M', 2).
 
     Cells are ordered by their lattice index, so the result does not depend on the order of
     the input points beyond rounding.
+
+    Parameters
+    ----------
+    points : ndarray, shape (M, 2)
+        Metres.
+    voxel : float
+        Cell side, metres.
+    lattice : ndarray, shape (2,), optional
+        Offset of the lattice in x and y, in cells (``[0, 1)``); cell ``(i, j)`` holds the
+        points with ``floor(p / voxel + lattice) == (i, j)``. None: the origin is a corner.
     """
     if len(points) == 0:
         return points.reshape(0, 2)
-    cells = np.floor(points / voxel).astype(np.int64)
+    scaled = points / voxel if lattice is None else points / voxel + lattice
+    cells = np.floor(scaled).astype(np.int64)
     _, inverse, counts = np.unique(cells, axis=0, return_inverse=True, return_counts=True)
     inverse = inverse.reshape(-1)
     sums = np.column_stack([np.bincount(inverse, points[:, 0]), np.bincount(inverse, points[:, 1])])
@@ -107,7 +119,7 @@ def submap_members(travelled: np.ndarray, new: int, recent: int, history: float,
 
 
 def submap(points: list[np.ndarray], poses: np.ndarray, members: np.ndarray,
-           frame: np.ndarray, voxel: float) -> np.ndarray:
+           frame: np.ndarray, voxel: float, lattice: np.ndarray | None = None) -> np.ndarray:
     """The hit points of several key scans in the frame of ``frame``, voxel-downsampled.
 
     Parameters
@@ -122,6 +134,8 @@ def submap(points: list[np.ndarray], poses: np.ndarray, members: np.ndarray,
         Pose whose frame the submap is expressed in (usually one of the members' poses).
     voxel : float
         Downsampling cell, metres (the matcher's resolution).
+    lattice : ndarray, shape (2,), optional
+        Offset of the downsampling lattice in ``frame``, in cells (:func:`voxel_downsample`).
 
     Returns
     -------
@@ -129,7 +143,7 @@ def submap(points: list[np.ndarray], poses: np.ndarray, members: np.ndarray,
     """
     relative = se2.between(frame, poses[members])
     parts = [se2.transform_points(rel, points[m]) for rel, m in zip(relative, members)]
-    return voxel_downsample(np.concatenate(parts, axis=0), voxel)
+    return voxel_downsample(np.concatenate(parts, axis=0), voxel, lattice)
 
 
 def graph_distances(n_nodes: int, edges: np.ndarray, lengths: np.ndarray,

@@ -30,7 +30,8 @@ WINDOW_BORDER = 0.9
 def refine_between_keys(scans: Scans, keys: np.ndarray, key_points: list[np.ndarray],
                         key_poses: np.ndarray, poses: np.ndarray, config: ScanMatchConfig,
                         neighbours: int = 2, min_score: float = 0.25,
-                        retry_score: float | None = None) -> tuple[np.ndarray, int]:
+                        retry_score: float | None = None,
+                        lattice: np.ndarray | None = None) -> tuple[np.ndarray, int]:
     """Match every non-key scan against the optimised key scans round it.
 
     Parameters
@@ -57,6 +58,8 @@ def refine_between_keys(scans: Scans, keys: np.ndarray, key_points: list[np.ndar
         A match from the interpolated pose that fails or scores below this is retried from
         the previous scan's (refined) pose and from the key-to-key line (see the module
         docstring); None: no retries.
+    lattice : ndarray, shape (2,), optional
+        Offset of the submaps' downsampling lattice, in cells (:func:`.frontend.submap`).
 
     Returns
     -------
@@ -73,7 +76,8 @@ def refine_between_keys(scans: Scans, keys: np.ndarray, key_points: list[np.ndar
         if len(inner) == 0:
             continue
         members = np.arange(max(0, a - neighbours + 1), min(len(keys), a + neighbours + 1))
-        reference = submap(key_points, key_poses, members, np.zeros(3), config.resolution)
+        reference = submap(key_points, key_poses, members, np.zeros(3), config.resolution,
+                           lattice)
         if len(reference) < config.min_points:
             continue
         matcher = ScanMatcher(reference, config)
