@@ -73,7 +73,7 @@ def test_closes_the_loop_and_beats_dead_reckoning(loop, lm):
     # Measured (seed 0's lattice, session 18): dead reckoning 3.9 m; 0.013 m with loops,
     # 0.019 m from the scan-matched odometry edges alone (loop_candidates=0).
     assert _ate(loop, lm) < 0.025 < 0.01 * dead_reckoning
-    assert without_loops > 1.25 * _ate(loop, lm)
+    assert without_loops > 1.4 * _ate(loop, lm)  # measured 1.47
 
 
 def test_a_false_loop_is_shrugged_off_by_the_kernel_only(loop, lm):
