@@ -153,7 +153,7 @@ class GtsamPoseGraphBackend(Backend):
                     seconds=time.perf_counter() - started, config=self.config.model_dump())
         logger.info("gtsam-pose-graph: %d key nodes, %d/%d loops, %.1f s", len(keys),
                     diag["loops_accepted"], diag["loops_proposed"], diag["seconds"])
-        self._points = self._keys = self._scans = self._travelled = None
+        self._points = self._keys = self._scans = self._travelled = self._lattice = None
         self._wheel_ratios = []
         return Estimate(trajectory=Trajectory(log.stamps, poses), diagnostics=diag,
                         pose_graph=_result_graph(graph, keys, key_poses, log.metadata.name))
@@ -173,6 +173,13 @@ class GtsamPoseGraphBackend(Backend):
                 self._diag["loops_injected"] += 1
         graph.update()
 
+    def _submap(self, graph: GrowingGraph, members: np.ndarray, frame: int,
+                voxel: float) -> np.ndarray:
+        """Points (M, 2) of the key scans ``members`` in the frame of node ``frame`` at the
+        current estimate, downsampled on this run's voxel lattice (:func:`frontend.submap`)."""
+        return frontend.submap(self._points, graph.poses, members, graph.poses[frame], voxel,
+                               self._lattice)
+
     def _odometry_edges(self, graph: GrowingGraph, n: int, wheel: np.ndarray
                         ) -> list[tuple[np.ndarray, np.ndarray]]:
         """Edges ``(measurement (3,), information (3, 3))`` from node ``n - 1`` to ``n``: the
@@ -180,8 +187,7 @@ class GtsamPoseGraphBackend(Backend):
         cfg = self.config
         members = frontend.submap_members(self._travelled, n, cfg.submap_scans,
                                           cfg.submap_history, cfg.submap_history_step)
-        reference = frontend.submap(self._points, graph.poses, members, graph.poses[n - 1],
-                                    cfg.odometry_matcher.resolution, self._lattice)
+        reference = self._submap(graph, members, n - 1, cfg.odometry_matcher.resolution)
         velocity = se2.between(graph.poses[n - 2], graph.poses[n - 1]) if n >= 2 else None
         match, covariance = self._consecutive_match(reference, self._points[n], wheel, velocity)
         wheel_information = matching.diagonal_information(cfg.wheel_sigma_xy,
@@ -321,8 +327,7 @@ class GtsamPoseGraphBackend(Backend):
         accepted).
         """
         cfg, matcher, query = self.config, self._matcher, self._points[n]
-        reference = frontend.submap(self._points, graph.poses, self._loop_members(i, n),
-                                    graph.poses[i], cfg.loop_matcher.resolution, self._lattice)
+        reference = self._submap(graph, self._loop_members(i, n), i, cfg.loop_matcher.resolution)
         guess = se2.between(graph.poses[i], graph.poses[n])
         search = cfg.loop_search.model_copy(
             update={"window_xy": float(window[0]), "window_theta": float(window[1])})
@@ -353,8 +358,7 @@ class GtsamPoseGraphBackend(Backend):
         inverse of the loop pose, with a good score."""
         cfg = self.config
         members = np.arange(max(0, n - cfg.submap_scans), n + 1)
-        reference = frontend.submap(self._points, graph.poses, members, graph.poses[n],
-                                    cfg.loop_matcher.resolution, self._lattice)
+        reference = self._submap(graph, members, n, cfg.loop_matcher.resolution)
         expected = se2.inverse(match.pose)
         back, _ = self._matcher.search(reference, self._points[i], expected, cfg.loop_matcher)
         miss = se2.between(expected, back.pose)
