@@ -77,7 +77,7 @@ def test_swapping_the_short_matches_for_the_truth_removes_the_error():
 
 def test_the_robust_kernel_comes_from_the_run_folder(tmp_path):
     oracle = _oracle()
-    assert oracle.run_config(tmp_path).robust == "cauchy"  # no config.yaml: the defaults
+    assert oracle.run_config(tmp_path).robust == "gnc"  # no config.yaml: the defaults
     (tmp_path / "config.yaml").write_text(
         "backend:\n  name: gtsam-pose-graph\n  params: {robust: huber, robust_k: 2.5}\n")
     config = oracle.run_config(tmp_path)

@@ -10,7 +10,7 @@ import pytest
 
 from backends.gtsam_pose_graph.incremental import IncrementalGraph
 from backends.gtsam_pose_graph.optimizer import (
-    GraphProblem, build_factor_graph, from_pose_graph, optimize,
+    GraphProblem, build_factor_graph, from_pose_graph, graph_error, optimize,
 )
 from toolkit import se2
 from toolkit.errors import MissingDependencyError
@@ -105,11 +105,12 @@ def test_lm_pulls_the_square_to_the_truth_and_isam2_agrees():
 
 
 @pytest.mark.parametrize("robust, robust_k, within", [
-    ("huber", None, 0.2), ("cauchy", None, 0.05), ("dcs", 10.0, 0.05)])
+    ("huber", None, 0.2), ("cauchy", None, 0.05), ("dcs", 10.0, 0.05), ("gnc", None, 0.01)])
 def test_robust_kernel_resists_a_false_loop(robust, robust_k, within):
     """Huber still pulls linearly on a 560 σ outlier (RMSE 0.20 m here); Cauchy and dynamic
     covariance scaling with Φ = 10 all but ignore it (0.05 m, as without it; DCS with the
-    paper's Φ = 1: 0.17 m, as it also scales down the true loops). Without a kernel: 2.35 m."""
+    paper's Φ = 1: 0.17 m, as it also scales down the true loops); GNC drops it (as without
+    it to 1e-6 m). Without a kernel: 2.35 m."""
     clean, truth = _square_problem()
     broken, _ = _square_problem(false_loop=True)
     good = _position_rmse(optimize(clean).poses, truth)
@@ -117,6 +118,33 @@ def test_robust_kernel_resists_a_false_loop(robust, robust_k, within):
     kept = _position_rmse(optimize(broken, robust=robust, robust_k=robust_k).poses, truth)
     assert plain > 10 * good and plain > 1.0
     assert kept < plain / 5 and kept < good + within
+
+
+def test_gnc_drops_the_false_loop_alone_and_reports_the_truncated_loss():
+    clean, _ = _square_problem()
+    broken, _ = _square_problem(false_loop=True)
+    kept = optimize(broken, robust="gnc")
+    assert kept.outliers.tolist() == [len(broken.edges) - 1]  # the false loop, last edge
+    assert optimize(clean, robust="gnc").outliers.size == 0
+    # Dropped, not down-weighted: the clean optimum to 5e-13 (Cauchy: 9e-4 m off it).
+    np.testing.assert_allclose(kept.poses, optimize(clean).poses, atol=1e-9)
+    without = _square_problem()[0]
+    without.poses = kept.poses
+    # Truncated loss: the clean graph's error at the result plus the false loop's cap.
+    cap = 0.5 * 11.3449
+    assert kept.final_error == pytest.approx(graph_error(without) + cap, rel=1e-6)
+    assert graph_error(GraphProblem(broken.ids, kept.poses, broken.edges, broken.measurements,
+                                    broken.information, broken.kinds), "gnc") == pytest.approx(
+        kept.final_error, rel=1e-12)
+    assert kept.iterations is None
+
+
+def test_gnc_is_batch_only():
+    problem, _ = _square_problem()
+    with pytest.raises(ValueError, match="needs method 'lm'"):
+        optimize(problem, method="isam2", robust="gnc")
+    with pytest.raises(ValueError, match="batch method"):
+        IncrementalGraph(robust="gnc")
 
 
 def test_between_factor_error_uses_the_xy_theta_information_order():

@@ -16,7 +16,7 @@ from backends.gtsam_pose_graph import (
     GtsamPoseGraphBackend, GtsamPoseGraphConfig, frontend, matching, refine)
 from evaluation.ate import ate
 from toolkit import se2
-from toolkit.errors import MissingDependencyError, NotApplicableError
+from toolkit.errors import ConfigError, MissingDependencyError, NotApplicableError
 from toolkit.registry import get_backend, make_backend
 from toolkit.scanmatch import MatchResult
 from toolkit.sim import SimulationConfig, simulate
@@ -64,34 +64,45 @@ def test_registered_with_its_needs():
     assert backend.config.optimizer == "isam2" and backend.config.loop_matcher.window_xy == 0.3
 
 
+def test_robust_is_gnc_under_lm_and_cauchy_under_isam2_unless_set():
+    assert GtsamPoseGraphConfig().robust == "gnc"
+    assert GtsamPoseGraphConfig(optimizer="isam2").robust == "cauchy"
+    assert GtsamPoseGraphConfig(optimizer="isam2", robust="huber").robust == "huber"
+    assert GtsamPoseGraphConfig(robust="cauchy").robust == "cauchy"
+    with pytest.raises(ConfigError, match="robust: gnc needs optimizer: lm"):
+        make_backend("gtsam-pose-graph", {"optimizer": "isam2", "robust": "gnc"})
+
+
 def test_closes_the_loop_and_beats_dead_reckoning(loop, lm):
     dead_reckoning = _ate(loop, loop.dead_reckoning())
     without_loops = _ate(loop, _run(loop, loop_candidates=0))
     d = lm.diagnostics
     assert dead_reckoning > 3.0
     assert d["loops_accepted"] >= 10 and d["loops_proposed"] >= d["loops_accepted"]
-    # Measured (seed 0's lattice, session 18): dead reckoning 3.9 m; 0.013 m with loops,
-    # 0.019 m from the scan-matched odometry edges alone (loop_candidates=0).
+    # Measured (seed 0's lattice, session 20): dead reckoning 3.9 m; 0.017 m with loops,
+    # 0.058 m from the scan-matched odometry edges alone (loop_candidates=0).
     assert _ate(loop, lm) < 0.025 < 0.01 * dead_reckoning
-    assert without_loops > 1.4 * _ate(loop, lm)  # measured 1.47
+    assert without_loops > 1.4 * _ate(loop, lm)  # measured 3.4
 
 
-def test_a_false_loop_is_shrugged_off_by_the_kernel_only(loop, lm):
+def test_a_false_loop_is_dropped_by_gnc_and_wrecks_the_graph_without_it(loop, lm):
     clean = _ate(loop, lm)
     robust = _run(loop, injected=[FALSE_LOOP])
     plain = _run(loop, injected=[FALSE_LOOP], robust="none")
     assert robust.diagnostics["loops_injected"] == plain.diagnostics["loops_injected"] == 1
-    # Measured: Cauchy 0.014 m (clean: 0.013 m); no kernel 8.6 m (Huber: 7.7 m, its linear
-    # pull on a 750-sigma outlier still bends the soft corridor chain).
+    assert robust.diagnostics["loops_rejected"] == [[20, 200]]
+    assert lm.diagnostics["loops_rejected"] == plain.diagnostics["loops_rejected"] == []
+    # Measured (session 20): GNC 0.016 m (clean: 0.017 m); no kernel 8.6 m, Huber 8.6 m,
+    # Cauchy 0.51 m: its pull on a 750-sigma outlier bends the chain of 0.1 m fields.
     assert _ate(loop, robust) < clean + 0.01
     assert _ate(loop, plain) > 1.0
 
 
 def test_isam2_and_lm_agree(loop, lm, isam2):
     assert isam2.diagnostics["optimizations"] == isam2.diagnostics["key_nodes"] - 1
-    assert _ate(loop, isam2) < 0.025  # measured 0.011 m
+    assert _ate(loop, isam2) < 0.025  # measured 0.014 m (Cauchy: iSAM2 takes no GNC)
     gap = np.hypot(*(lm.trajectory.xy - isam2.trajectory.xy).T)
-    assert np.median(gap) < 0.03 and gap.max() < 0.06  # measured 0.002 and 0.016 m
+    assert np.median(gap) < 0.03 and gap.max() < 0.06  # measured 0.010 and 0.034 m
 
 
 def test_output_frame_stamps_and_repeatability(loop, lm):

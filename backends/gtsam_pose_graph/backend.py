@@ -11,8 +11,10 @@ that grows with the drift the graph allows between the two nodes (its effective 
 then finely; the match is kept if it beats the match at the current estimate in
 log-posterior, scores well, lies inside the window, is not ambiguous over the window,
 survives the reverse match and, if it moves the estimate, the free-space check. Loop edges
-carry a robust noise model (Cauchy by default), so that a false loop that passes all this
-does little harm (Sunderhauf & Protzel, IROS 2012; Agarwal et al., ICRA 2013).
+are kept or dropped by graduated non-convexity (``robust: gnc``, the default; Yang et al.,
+RA-L 2020), or carry a robust noise model (Cauchy, Huber, DCS), so that a false loop that
+passes all this does little harm (Sunderhauf & Protzel, IROS 2012; Agarwal et al., ICRA
+2013).
 
 Back end (:mod:`.graph`, :mod:`.optimizer`): factors in gtsam's example order, prior →
 odometry → loops → initial values (Dellaert & Kaess, "Factor graphs for robot perception",
@@ -91,10 +93,13 @@ class GtsamPoseGraphBackend(Backend):
         Diagnostics: ``key_nodes``, ``key_steps`` (log step of each node), ``loops_proposed``
         (candidate matches tried), ``loops_accepted``, ``loops`` (``[i, j, score]`` per
         accepted loop), ``loop_verdicts`` (count per verdict, :data:`VERDICTS`),
-        ``loops_injected``, ``odometry_fallbacks`` (wheel edge only), ``odometry_retries``,
+        ``loops_rejected`` (``[i, j]`` per loop edge that ``robust: gnc`` judged an outlier
+        in the final optimisation; empty under a kernel), ``loops_injected``,
+        ``odometry_fallbacks`` (wheel edge only), ``odometry_retries``,
         ``odometry_velocity_starts`` (consecutive matches kept from the previous key step),
         ``wheel_edges_gated``, ``wheel_scale`` (the last scale applied to the wheel
-        odometry, 1 if none), ``optimizations``, ``iterations``, ``initial_error`` and
+        odometry, 1 if none), ``optimizations``, ``iterations`` (None under GNC, which
+        gtsam does not count), ``initial_error`` and
         ``final_error`` (gtsam's graph error at the front end's poses and at the result),
         ``submap_lattice`` (the lattice offset, cells),
         ``scans_refined`` (with ``interpolation: match``: scans between keys whose match was
@@ -136,6 +141,7 @@ class GtsamPoseGraphBackend(Backend):
     def _finish(self, log: Log, keys: np.ndarray, graph: GrowingGraph, started: float) -> Estimate:
         """Final optimisation, the pose of every step, diagnostics."""
         figures = graph.finish()
+        figures["loops_rejected"] = figures.pop("rejected")
         # Re-anchor rigidly: node 0 exactly at the initial pose (the prior holds it to ~1e-9).
         key_poses = se2.compose(log.initial_pose,
                                 se2.between(graph.poses[0], graph.poses[: graph.n]))
@@ -233,7 +239,8 @@ class GtsamPoseGraphBackend(Backend):
         :meth:`_replaces` the match so far: the previous key step ``velocity`` (3,) on the
         estimate (a constant-velocity guess), where it lies outside half the window round the
         wheel odometry; and, where the match so far lands near its window's edge or scores
-        low, a wide two-stage search (``odometry_retry``) from the wheel odometry."""
+        low, a wide two-stage search from the wheel odometry (``odometry_retry``, then the
+        ``loop_matcher`` window on the ``odometry_matcher`` field)."""
         cfg, window, matcher = self.config, self.config.odometry_matcher, self._matcher
         match, covariance = matcher.match(reference, query, wheel, window)
         start = wheel
@@ -250,7 +257,11 @@ class GtsamPoseGraphBackend(Backend):
         coarse, _ = matcher.search(reference, query, wheel, cfg.odometry_retry)
         if not coarse.ok:
             return match, covariance
-        retry, retry_covariance = matcher.match(reference, query, coarse.pose, cfg.loop_matcher)
+        # The fine stage in the loop matcher's window, on the consecutive matcher's field,
+        # so that its score compares with the match it may replace.
+        fine = cfg.loop_matcher.model_copy(update={"resolution": window.resolution,
+                                                   "sigma": window.sigma})
+        retry, retry_covariance = matcher.match(reference, query, coarse.pose, fine)
         if self._replaces(retry, match, start, wheel):
             return retry, retry_covariance
         return match, covariance

@@ -10,9 +10,9 @@ shared CARMEN logs (ATE against their corrected poses) and the simulated office 
 
 from __future__ import annotations
 
-from typing import Literal
+from typing import Any, Literal
 
-from pydantic import Field
+from pydantic import Field, model_validator
 
 from backends.gtsam_pose_graph.optimizer import Robust
 from toolkit.backend import BackendConfig
@@ -20,7 +20,7 @@ from toolkit.scanmatch import ScanMatchConfig
 
 
 def _odometry_matcher() -> ScanMatchConfig:
-    return ScanMatchConfig(window_xy=0.4, window_theta=0.35, max_range=30.0)
+    return ScanMatchConfig(sigma=0.1, window_xy=0.4, window_theta=0.35, max_range=30.0)
 
 
 def _refine_matcher() -> ScanMatchConfig:
@@ -247,20 +247,25 @@ class GtsamPoseGraphConfig(BackendConfig):
         description="Most query hits (fraction) allowed where the old submap's beams saw free "
         "space. True loops on the shared logs: 99th percentile 0.11-0.17 (aces has the most, "
         "glass and people); the false ones on the simulated office loop: 0.11-0.18.")
-    robust: Robust = Field(
-        "cauchy",
-        description="M-estimator on the loop edges, so that a false loop does not wreck the "
+    robust: Robust | None = Field(
+        None,
+        description="Robust loss on the loop edges, so that a false loop does not wreck the "
         "graph (Agarwal et al., 'Robust map optimization using dynamic covariance scaling', "
         "ICRA 2013; Sunderhauf & Protzel, IROS 2012, for the problem). 'dcs' is Agarwal et "
         "al.'s dynamic covariance scaling, each loop's information scaled by "
         "min(1, 2 phi / (phi + chi2)) squared (gtsam's mEstimator.DCS). With the paper's phi "
         "= 1 it scales down true loops too (fhw 0.518 m against Cauchy's 0.163); with phi = "
-        "10 or 100 it is level with Cauchy (session 16).")
+        "10 or 100 it is level with Cauchy (session 16). 'gnc' is graduated non-convexity "
+        "with the truncated least-squares loss (Yang, Antonante, Tzoumas & Carlone, RA-L "
+        "2020; gtsam's GncLMOptimizer, LM only): a loop is kept at full weight or dropped, "
+        "by whether its residual is under robust_k sigma. None (the default) picks 'gnc' "
+        "under optimizer: lm and 'cauchy' under isam2, which takes M-estimators only.")
     robust_k: float | None = Field(
         None, gt=0,
         description="Its threshold: Huber and Cauchy in sigma, None giving gtsam's 95 "
         "%-efficiency value (1.345, 2.3849); DCS its phi in chi-square units, None giving "
-        "the paper's 1.")
+        "the paper's 1; GNC the residual in sigma beyond which a loop is an outlier, None "
+        "giving 3.368 (the 99 % chi-square quantile for 3 dof, 11.34, square-rooted).")
     # Optimisation.
     optimizer: Literal["lm", "isam2"] = Field(
         "lm",
@@ -278,3 +283,17 @@ class GtsamPoseGraphConfig(BackendConfig):
         description="iSAM2 only: extra relinearisation steps after a node that closed a loop.")
     relinearize_threshold: float = Field(
         0.01, gt=0, description="iSAM2 only: relinearise variables that moved this much, m/rad.")
+
+    @model_validator(mode="before")
+    @classmethod
+    def _robust_by_optimizer(cls, data: Any) -> Any:
+        if isinstance(data, dict) and data.get("robust") is None:
+            data = {**data, "robust": "cauchy" if data.get("optimizer") == "isam2" else "gnc"}
+        return data
+
+    @model_validator(mode="after")
+    def _gnc_needs_lm(self) -> "GtsamPoseGraphConfig":
+        if self.robust == "gnc" and self.optimizer != "lm":
+            raise ValueError("robust: gnc needs optimizer: lm (graduated non-convexity "
+                             "re-solves the whole graph; iSAM2 takes an M-estimator)")
+        return self

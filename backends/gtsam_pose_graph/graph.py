@@ -15,8 +15,7 @@ import numpy as np
 
 from backends.gtsam_pose_graph.config import GtsamPoseGraphConfig
 from backends.gtsam_pose_graph.incremental import IncrementalGraph
-from backends.gtsam_pose_graph.optimizer import (
-    GraphProblem, build_factor_graph, optimize)
+from backends.gtsam_pose_graph.optimizer import GraphProblem, graph_error, optimize
 
 
 class GrowingGraph:
@@ -90,14 +89,16 @@ class GrowingGraph:
                             np.asarray(self.information).reshape(-1, 3, 3), self.kinds)
 
     def optimize(self) -> dict[str, Any]:
-        """Batch LM from the current estimate; returns its figures."""
-        result = optimize(self.problem(self.poses[: self.n]), "lm", self.config.robust,
-                          self.config.robust_k)
+        """Batch LM (or GNC over LM) from the current estimate; returns its figures, with
+        ``rejected``: the loop edges (i, j) that GNC judged outliers (empty for a kernel)."""
+        problem = self.problem(self.poses[: self.n])
+        result = optimize(problem, "lm", self.config.robust, self.config.robust_k)
         self.poses[: self.n] = result.poses
         self.optimizations += 1
         self.loops_pending = 0
         return {"iterations": result.iterations, "final_error": result.final_error,
-                "optimize_seconds": result.seconds}
+                "optimize_seconds": result.seconds,
+                "rejected": problem.edges[result.outliers].tolist()}
 
     def finish(self) -> dict[str, Any]:
         """Final optimisation (LM) or the iSAM2 estimate; the graph error before and after."""
@@ -105,12 +106,10 @@ class GrowingGraph:
             figures = self.optimize()
         else:
             figures = {"iterations": self.optimizations, "optimize_seconds": None,
-                       "final_error": self.error(self.poses[: self.n])}
+                       "final_error": self.error(self.poses[: self.n]), "rejected": []}
         figures["initial_error"] = self.error(self.guesses[: self.n])
         return figures
 
     def error(self, poses: np.ndarray) -> float:
         """gtsam's graph error at ``poses`` (V, 3), robust loss included."""
-        graph, values = build_factor_graph(self.problem(poses), self.config.robust,
-                                           self.config.robust_k)
-        return float(graph.error(values))
+        return graph_error(self.problem(poses), self.config.robust, self.config.robust_k)

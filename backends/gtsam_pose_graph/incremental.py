@@ -27,7 +27,7 @@ class IncrementalGraph:
     ----------
     prior_information : ndarray, shape (3, 3)
     robust, robust_k, robust_on
-        See :func:`build_factor_graph`.
+        See :func:`build_factor_graph`; not ``"gnc"``, which is batch only.
     relinearize_threshold : float
         Relinearise a variable whose step exceeds this (m, rad); gtsam's default is 0.1.
     relinearize_skip : int
@@ -37,6 +37,8 @@ class IncrementalGraph:
     def __init__(self, prior_information: np.ndarray = PRIOR_INFORMATION, robust: Robust = "none",
                  robust_k: float | None = None, robust_on: RobustOn = "loops",
                  relinearize_threshold: float = 0.01, relinearize_skip: int = 1) -> None:
+        if robust == "gnc":
+            raise ValueError("robust 'gnc' is a batch method; iSAM2 takes an M-estimator")
         self._gtsam = require("gtsam")
         self._models = _NoiseModels(self._gtsam, robust, robust_k)
         self._robust_on = robust_on

@@ -30,18 +30,24 @@ from toolkit import se2
 from toolkit.optional import require
 from toolkit.types import PoseGraph
 
-Robust = Literal["none", "huber", "cauchy", "dcs"]
+Robust = Literal["none", "huber", "cauchy", "dcs", "gnc"]
 RobustOn = Literal["loops", "all"]
 KINDS = ("odometry", "loop")
+M_ESTIMATORS = ("huber", "cauchy", "dcs")
+"""The robust choices that wrap each noise model; ``"gnc"`` weights whole factors instead."""
+GNC_INLIER_CHI2 = 11.3449
+"""χ² quantile at 0.99 for 3 degrees of freedom: a 2D pose edge whose residual is beyond it
+is an outlier to GNC by default (``robust_k`` = its square root, 3.368 σ)."""
 
 PRIOR_INFORMATION = np.diag([1e6, 1e6, 1e8])
 """Information of the prior on the first node: σ = 1 mm, 1 mm, 0.1 mrad (x, y, theta)."""
 EQUIVALENCE_INFORMATION = np.diag([1e6, 1e6, 1e8])
 """Information of the identity between-factor that ties an ``EQUIV`` pair (``"tie"``)."""
-ROBUST_K = {"huber": 1.345, "cauchy": 2.3849, "dcs": 1.0}
-"""Default M-estimator thresholds: Huber and Cauchy at 95 % asymptotic efficiency on Gaussian
-noise, in σ; for dynamic covariance scaling, Φ = 1 in χ² units, the value of Agarwal et al.,
-"Robust map optimization using dynamic covariance scaling", ICRA 2013."""
+ROBUST_K = {"huber": 1.345, "cauchy": 2.3849, "dcs": 1.0, "gnc": float(np.sqrt(GNC_INLIER_CHI2))}
+"""Default thresholds: Huber and Cauchy at 95 % asymptotic efficiency on Gaussian noise, in σ;
+for dynamic covariance scaling, Φ = 1 in χ² units, the value of Agarwal et al., "Robust map
+optimization using dynamic covariance scaling", ICRA 2013; for GNC, the residual in σ beyond
+which an edge is an outlier (:data:`GNC_INLIER_CHI2`)."""
 
 
 @dataclass(eq=False)
@@ -149,7 +155,8 @@ class _NoiseModels:
 
     ``Gaussian.Information(Ω, smart=True)`` reduces to a ``Unit``, ``Isotropic`` or
     ``Diagonal`` model where it can, as ``gtsam.load2D`` does; a robust model wraps it as
-    ``Robust.Create(mEstimator.Huber.Create(k), base)``.
+    ``Robust.Create(mEstimator.Huber.Create(k), base)``. ``"gnc"`` wraps nothing: GNC
+    weights the plain Gaussian factors itself.
     """
 
     def __init__(self, gtsam: Any, robust: Robust, robust_k: float | None) -> None:
@@ -158,7 +165,7 @@ class _NoiseModels:
             raise ValueError(f"robust must be one of {names}, got {robust!r}")
         self._gtsam, self._cache = gtsam, {}
         self._estimator = None
-        if robust != "none":
+        if robust in M_ESTIMATORS:
             k = ROBUST_K[robust] if robust_k is None else float(robust_k)
             family = {"huber": gtsam.noiseModel.mEstimator.Huber,
                       "cauchy": gtsam.noiseModel.mEstimator.Cauchy,
@@ -189,11 +196,12 @@ def build_factor_graph(
     Parameters
     ----------
     problem : GraphProblem
-    robust : {"none", "huber", "cauchy", "dcs"}
-        M-estimator wrapped around the Gaussian noise of the robustified edges.
+    robust : {"none", "huber", "cauchy", "dcs", "gnc"}
+        M-estimator wrapped around the Gaussian noise of the robustified edges; ``"gnc"``
+        leaves them Gaussian, for :func:`optimize`'s graduated non-convexity.
     robust_k : float, optional
-        Its threshold: in whitened units (σ) for Huber and Cauchy, Φ in χ² units for DCS;
-        default :data:`ROBUST_K`.
+        Its threshold: in whitened units (σ) for Huber, Cauchy and GNC, Φ in χ² units for
+        DCS; default :data:`ROBUST_K`.
     robust_on : {"loops", "all"}
         Robustify loop edges only, or every between-factor (never the prior).
 
@@ -250,21 +258,27 @@ class OptimizeResult:
     poses : ndarray, shape (V, 3)
         Optimised poses in ``problem`` order, theta wrapped to ``[-pi, pi)``.
     initial_error, final_error : float
-        gtsam's graph error ``Σ ½‖r‖²_Ω`` (robust loss where robust) at start and end.
-    iterations : int
-        LM iterations, or iSAM2 ``update`` calls.
+        gtsam's graph error ``Σ ½‖r‖²_Ω`` (robust loss where robust; for GNC the truncated
+        loss of :func:`graph_error`) at start and end.
+    iterations : int or None
+        LM iterations, or iSAM2 ``update`` calls; None for GNC, whose inner LM runs gtsam
+        does not count.
     seconds : float
         Wall time of the optimisation only: not building, not the initial and final error.
         For iSAM2 it includes the error evaluation of the convergence test after each update.
     method : str
+    outliers : ndarray of int, shape (O,)
+        GNC only: indices into ``problem.edges`` of the edges it judged outliers (final
+        weight under ½); empty otherwise.
     """
 
     poses: np.ndarray
     initial_error: float
     final_error: float
-    iterations: int
+    iterations: int | None
     seconds: float
     method: str
+    outliers: np.ndarray = field(default_factory=lambda: np.zeros(0, dtype=np.int64))
 
 
 def poses_from_values(values: Any, keys: list[int]) -> np.ndarray:
@@ -287,7 +301,8 @@ def optimize(
 ) -> OptimizeResult:
     """Optimise a pose graph with Levenberg–Marquardt or (batch) iSAM2.
 
-    ``"lm"`` is ``gtsam.LevenbergMarquardtOptimizer`` with :func:`lm_params`. ``"isam2"``
+    ``"lm"`` is ``gtsam.LevenbergMarquardtOptimizer`` with :func:`lm_params`; with
+    ``robust="gnc"`` it is ``gtsam.GncLMOptimizer`` over the same LM (:func:`_gnc`). ``"isam2"``
     inserts the whole graph in one ``ISAM2.update`` and then calls ``update()`` again
     (each a relinearisation of the variables whose step exceeds ``relinearize_threshold``,
     and a re-solve; Kaess et al. 2012, Alg. 1) until the error decrease falls below a
@@ -312,8 +327,13 @@ def optimize(
     """
     if method not in ("lm", "isam2"):
         raise ValueError(f"method must be 'lm' or 'isam2', got {method!r}")
+    if robust == "gnc" and method != "lm":
+        raise ValueError("robust 'gnc' is a batch method: it needs method 'lm'")
     gtsam = require("gtsam")
     graph, values = build_factor_graph(problem, robust, robust_k, robust_on)
+    if robust == "gnc":
+        return _gnc(gtsam, problem, graph, values, _gnc_threshold(robust_k), robust_on,
+                    lm_params(max_iterations, relative_error_tol, absolute_error_tol))
     initial_error = graph.error(values)
     if method == "lm":
         params = lm_params(max_iterations, relative_error_tol, absolute_error_tol)
@@ -329,6 +349,70 @@ def optimize(
         seconds = time.perf_counter() - start
     return OptimizeResult(poses_from_values(result, _keys(gtsam, problem.ids)), initial_error,
                           graph.error(result), int(iterations), seconds, method)
+
+
+def _gnc_threshold(robust_k: float | None) -> float:
+    """GNC's inlier cost threshold ``c̄²`` (gtsam's ``barcSq``, in units of the factor
+    error ½‖r‖²) for a residual of ``robust_k`` σ (default :data:`ROBUST_K`)."""
+    k = ROBUST_K["gnc"] if robust_k is None else float(robust_k)
+    return 0.5 * k * k
+
+
+def _robustified(problem: GraphProblem, robust_on: RobustOn) -> tuple[np.ndarray, np.ndarray]:
+    """Per factor of :func:`build_factor_graph`'s graph (prior first if any, then the
+    odometry edges, then the loops): whether it is robustified, and its edge index (-1 for
+    the prior). Returns ``(mask (F,) bool, edge (F,) int)``."""
+    order = np.concatenate([np.flatnonzero(problem.kinds == kind) for kind in KINDS])
+    edge = np.concatenate([[-1], order]) if problem.prior_information is not None else order
+    kinds = np.where(edge >= 0, problem.kinds[np.maximum(edge, 0)], "prior")
+    mask = (kinds == "loop") | ((kinds == "odometry") & (robust_on == "all"))
+    return mask, edge.astype(np.int64)
+
+
+def _truncated_error(graph: Any, values: Any, robustified: np.ndarray, barc_sq: float
+                     ) -> float:
+    """``Σ e_f`` over the known inliers plus ``Σ min(e_f, c̄²)`` over the robustified
+    factors: the truncated least-squares loss that GNC minimises (Yang et al. 2020, eq. 4)."""
+    errors = np.array([graph.at(int(f)).error(values) for f in np.flatnonzero(robustified)])
+    return float(graph.error(values) - errors.sum() + np.minimum(errors, barc_sq).sum())
+
+
+def graph_error(problem: GraphProblem, robust: Robust = "none", robust_k: float | None = None,
+                robust_on: RobustOn = "loops") -> float:
+    """The graph error of ``problem`` at its poses, as :func:`optimize` reports it."""
+    graph, values = build_factor_graph(problem, robust, robust_k, robust_on)
+    if robust != "gnc":
+        return float(graph.error(values))
+    return _truncated_error(graph, values, _robustified(problem, robust_on)[0],
+                            _gnc_threshold(robust_k))
+
+
+def _gnc(gtsam: Any, problem: GraphProblem, graph: Any, values: Any, barc_sq: float,
+         robust_on: RobustOn, params: Any) -> OptimizeResult:
+    """Graduated non-convexity with the truncated least-squares loss: Yang, Antonante,
+    Tzoumas & Carlone, "Graduated non-convexity for robust spatial perception", RA-L 5(2),
+    2020, Alg. 1, as gtsam's ``GncLMOptimizer``.
+
+    The robustified factors start convex (μ small, every factor weighted) and are made
+    non-convex step by step; each step is an LM solve and a closed-form weight update, so
+    that at the end a factor whose error is above ``barc_sq`` has weight 0, one below it 1.
+    The prior and the factors that are not robustified are known inliers.
+    """
+    robustified, edge = _robustified(problem, robust_on)
+    gnc_params = gtsam.GncLMParams(params)
+    gnc_params.setLossType(gtsam.GncLossType.TLS)
+    gnc_params.setKnownInliers(np.flatnonzero(~robustified).tolist())
+    initial_error = _truncated_error(graph, values, robustified, barc_sq)
+    start = time.perf_counter()
+    optimizer = gtsam.GncLMOptimizer(graph, values, gnc_params)
+    optimizer.setInlierCostThresholds(barc_sq)
+    result = optimizer.optimize()
+    seconds = time.perf_counter() - start
+    weights = np.asarray(optimizer.getWeights(), dtype=float)
+    outliers = np.sort(edge[robustified & (weights < 0.5)])
+    return OptimizeResult(poses_from_values(result, _keys(gtsam, problem.ids)), initial_error,
+                          _truncated_error(graph, result, robustified, barc_sq), None,
+                          seconds, "lm", outliers)
 
 
 def _isam2(gtsam: Any, relinearize_threshold: float, relinearize_skip: int) -> Any:
