@@ -199,6 +199,19 @@ def test_bench_takes_parameters_and_lists_benchmarks():
     assert {"ate", "fitness", "scanmatch", "pso-ga", "kiss-icp"} <= listed
 
 
+@pytest.mark.parametrize("args, message", [
+    (("run", "x.yaml", "--dry-run"), "No such option: --dry-run"),
+    (("run",), "Missing argument"),
+    (("bogus",), "No such command 'bogus'"),
+    (("run", "x.yaml", "-j", "two"), "Invalid value for '--workers'"),
+])
+def test_usage_errors_print_the_usage_not_a_traceback(args, message):
+    proc = slamkit(*args)
+    assert proc.returncode == 2, proc.stderr
+    assert "Traceback" not in proc.stderr + proc.stdout
+    assert message in proc.stderr and "Usage: slamkit" in proc.stderr
+
+
 def test_version_and_listings():
     assert slamkit("--version").stdout.startswith("slamkit ")
     names = {d["name"] for d in json.loads(slamkit("datasets", "--format", "json").stdout)}

@@ -311,14 +311,19 @@ def main() -> None:
     except (FileNotFoundError, PermissionError, IsADirectoryError) as exc:
         typer.echo(f"error: {exc.filename}: {exc.strerror}", err=True)
         sys.exit(1)
-    except click.exceptions.Exit as exc:
+    # typer >= 0.2x parses with its own copy of click, whose exceptions derive from typer's.
+    except (click.exceptions.Exit, typer.Exit) as exc:
         sys.exit(exc.exit_code)
-    except click.exceptions.Abort:
+    except (click.exceptions.Abort, typer.Abort):
         typer.echo("aborted", err=True)
         sys.exit(130)
-    except click.ClickException as exc:
-        exc.show()
-        sys.exit(exc.exit_code)
+    except (click.ClickException, typer.TyperException) as exc:
+        show = getattr(exc, "show", None)
+        if show is None:
+            typer.echo(f"error: {exc}", err=True)
+        else:
+            show()
+        sys.exit(getattr(exc, "exit_code", 2))
     if isinstance(code, int) and code:
         sys.exit(code)
 
