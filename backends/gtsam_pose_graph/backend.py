@@ -141,7 +141,6 @@ class GtsamPoseGraphBackend(Backend):
     def _finish(self, log: Log, keys: np.ndarray, graph: GrowingGraph, started: float) -> Estimate:
         """Final optimisation, the pose of every step, diagnostics."""
         figures = graph.finish()
-        figures["loops_rejected"] = figures.pop("rejected")
         # Re-anchor rigidly: node 0 exactly at the initial pose (the prior holds it to ~1e-9).
         key_poses = se2.compose(log.initial_pose,
                                 se2.between(graph.poses[0], graph.poses[: graph.n]))

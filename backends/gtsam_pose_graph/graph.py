@@ -90,7 +90,8 @@ class GrowingGraph:
 
     def optimize(self) -> dict[str, Any]:
         """Batch LM (or GNC over LM) from the current estimate; returns its figures, with
-        ``rejected``: the loop edges (i, j) that GNC judged outliers (empty for a kernel)."""
+        ``loops_rejected``: the loop edges (i, j) that GNC judged outliers (empty for a
+        kernel)."""
         problem = self.problem(self.poses[: self.n])
         result = optimize(problem, "lm", self.config.robust, self.config.robust_k)
         self.poses[: self.n] = result.poses
@@ -98,7 +99,7 @@ class GrowingGraph:
         self.loops_pending = 0
         return {"iterations": result.iterations, "final_error": result.final_error,
                 "optimize_seconds": result.seconds,
-                "rejected": problem.edges[result.outliers].tolist()}
+                "loops_rejected": problem.edges[result.outliers].tolist()}
 
     def finish(self) -> dict[str, Any]:
         """Final optimisation (LM) or the iSAM2 estimate; the graph error before and after."""
@@ -106,7 +107,7 @@ class GrowingGraph:
             figures = self.optimize()
         else:
             figures = {"iterations": self.optimizations, "optimize_seconds": None,
-                       "final_error": self.error(self.poses[: self.n]), "rejected": []}
+                       "final_error": self.error(self.poses[: self.n]), "loops_rejected": []}
         figures["initial_error"] = self.error(self.guesses[: self.n])
         return figures
 

@@ -187,6 +187,18 @@ def _keys(gtsam: Any, ids: np.ndarray) -> list[int]:
     return [gtsam.symbol_shorthand.X(int(i)) for i in ids]
 
 
+def _robustified(problem: GraphProblem, robust_on: RobustOn) -> tuple[np.ndarray, np.ndarray]:
+    """The factors of :func:`build_factor_graph`'s graph, in its order (the prior first if
+    any, then the odometry edges, then the loops, each group in ``problem`` order): whether
+    each is robustified, and its edge index (-1 for the prior). Returns ``(mask (F,) bool,
+    edge (F,) int)``."""
+    order = np.concatenate([np.flatnonzero(problem.kinds == kind) for kind in KINDS])
+    edge = np.concatenate([[-1], order]) if problem.prior_information is not None else order
+    kinds = np.where(edge >= 0, problem.kinds[np.maximum(edge, 0)], "prior")
+    mask = (kinds == "loop") | ((kinds == "odometry") & (robust_on == "all"))
+    return mask, edge.astype(np.int64)
+
+
 def build_factor_graph(
     problem: GraphProblem, robust: Robust = "none", robust_k: float | None = None,
     robust_on: RobustOn = "loops",
@@ -218,16 +230,15 @@ def build_factor_graph(
     models = _NoiseModels(gtsam, robust, robust_k)
     graph = gtsam.NonlinearFactorGraph()
     p = problem.prior_index
-    if problem.prior_information is not None:
-        graph.add(gtsam.PriorFactorPose2(keys[p], gtsam.Pose2(*problem.poses[p].tolist()),
-                                         models.get(problem.prior_information, False)))
-    for kind in KINDS:
-        robustify = robust_on == "all" or kind == "loop"
-        for e in np.flatnonzero(problem.kinds == kind):
-            i, j = problem.edges[e]
-            graph.add(gtsam.BetweenFactorPose2(
-                keys[i], keys[j], gtsam.Pose2(*problem.measurements[e].tolist()),
-                models.get(problem.information[e], robustify)))
+    for robustify, e in zip(*_robustified(problem, robust_on)):
+        if e < 0:
+            graph.add(gtsam.PriorFactorPose2(keys[p], gtsam.Pose2(*problem.poses[p].tolist()),
+                                             models.get(problem.prior_information, False)))
+            continue
+        i, j = problem.edges[e]
+        graph.add(gtsam.BetweenFactorPose2(
+            keys[i], keys[j], gtsam.Pose2(*problem.measurements[e].tolist()),
+            models.get(problem.information[e], bool(robustify))))
     values = gtsam.Values()
     for key, pose in zip(keys, problem.poses.tolist()):
         values.insert(key, gtsam.Pose2(*pose))
@@ -356,17 +367,6 @@ def _gnc_threshold(robust_k: float | None) -> float:
     error ½‖r‖²) for a residual of ``robust_k`` σ (default :data:`ROBUST_K`)."""
     k = ROBUST_K["gnc"] if robust_k is None else float(robust_k)
     return 0.5 * k * k
-
-
-def _robustified(problem: GraphProblem, robust_on: RobustOn) -> tuple[np.ndarray, np.ndarray]:
-    """Per factor of :func:`build_factor_graph`'s graph (prior first if any, then the
-    odometry edges, then the loops): whether it is robustified, and its edge index (-1 for
-    the prior). Returns ``(mask (F,) bool, edge (F,) int)``."""
-    order = np.concatenate([np.flatnonzero(problem.kinds == kind) for kind in KINDS])
-    edge = np.concatenate([[-1], order]) if problem.prior_information is not None else order
-    kinds = np.where(edge >= 0, problem.kinds[np.maximum(edge, 0)], "prior")
-    mask = (kinds == "loop") | ((kinds == "odometry") & (robust_on == "all"))
-    return mask, edge.astype(np.int64)
 
 
 def _truncated_error(graph: Any, values: Any, robustified: np.ndarray, barc_sq: float
