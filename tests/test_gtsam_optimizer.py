@@ -10,7 +10,7 @@ import pytest
 
 from backends.gtsam_pose_graph.incremental import IncrementalGraph
 from backends.gtsam_pose_graph.optimizer import (
-    GraphProblem, build_factor_graph, from_pose_graph, graph_error, optimize,
+    GraphProblem, build_factor_graph, from_pose_graph, gnc_solves, graph_error, optimize,
 )
 from toolkit import se2
 from toolkit.errors import MissingDependencyError
@@ -136,7 +136,29 @@ def test_gnc_drops_the_false_loop_alone_and_reports_the_truncated_loss():
     assert graph_error(GraphProblem(broken.ids, kept.poses, broken.edges, broken.measurements,
                                     broken.information, broken.kinds), "gnc") == pytest.approx(
         kept.final_error, rel=1e-12)
-    assert kept.iterations is None
+    assert kept.iterations >= 2  # the convex solve, then at least one step to drop the loop
+
+
+def test_gnc_solves_are_read_from_gtsams_summary():
+    # gtsam prints the loop index it stopped at: converged at k is k + 1 steps, after the
+    # first solve; run out at the maximum is that many.
+    assert gnc_solves("weightsConverged = true \nfinal iterations: 2\nfinal lambda: 0.002\n",
+                      100) == 4
+    assert gnc_solves("final iterations: 100\n", 100) == 101
+    assert gnc_solves("GNC Optimizer stopped because maximum residual at initialization is "
+                      "small.\n", 100) == 1
+    assert gnc_solves("", 100) is None
+    clean, _ = _square_problem()
+    assert optimize(clean, robust="gnc").iterations >= 1
+
+
+def test_gncs_summary_does_not_reach_stdout_and_stdout_comes_back(capfd):
+    broken, _ = _square_problem(false_loop=True)
+    print("before", flush=True)
+    optimize(broken, robust="gnc")
+    print("after", flush=True)
+    out = capfd.readouterr().out
+    assert "before" in out and "after" in out and "iterations" not in out
 
 
 def test_gnc_is_batch_only():

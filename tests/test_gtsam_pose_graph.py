@@ -137,6 +137,7 @@ def test_diagnostics_are_serialisable(lm):
     assert all(i < j and 0 < score <= 1 for i, j, score in d["loops"])
     assert d["key_nodes"] == len(d["key_steps"]) and d["key_steps"][0] == 0
     assert d["final_error"] < d["initial_error"]
+    assert d["config"]["robust"] == "gnc" and d["iterations"] >= 1  # GNC's LM solves
 
 
 def test_config_rejects_unknown_fields():

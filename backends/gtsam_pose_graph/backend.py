@@ -98,8 +98,8 @@ class GtsamPoseGraphBackend(Backend):
         ``odometry_fallbacks`` (wheel edge only), ``odometry_retries``,
         ``odometry_velocity_starts`` (consecutive matches kept from the previous key step),
         ``wheel_edges_gated``, ``wheel_scale`` (the last scale applied to the wheel
-        odometry, 1 if none), ``optimizations``, ``iterations`` (None under GNC, which
-        gtsam does not count), ``initial_error`` and
+        odometry, 1 if none), ``optimizations``, ``iterations`` (of the final optimisation:
+        LM's iterations, GNC's LM solves; under iSAM2 its updates), ``initial_error`` and
         ``final_error`` (gtsam's graph error at the front end's poses and at the result),
         ``submap_lattice`` (the lattice offset, cells),
         ``scans_refined`` (with ``interpolation: match``: scans between keys whose match was

@@ -20,7 +20,14 @@ gtsam is imported only inside the functions that use it, through
 
 from __future__ import annotations
 
+import contextlib
+import os
+import re
+import sys
+import tempfile
+import threading
 import time
+from collections.abc import Iterator
 from dataclasses import dataclass, field
 from typing import Any, Literal
 
@@ -272,8 +279,9 @@ class OptimizeResult:
         gtsam's graph error ``Σ ½‖r‖²_Ω`` (robust loss where robust; for GNC the truncated
         loss of :func:`graph_error`) at start and end.
     iterations : int or None
-        LM iterations, or iSAM2 ``update`` calls; None for GNC, whose inner LM runs gtsam
-        does not count.
+        LM iterations, or iSAM2 ``update`` calls; for GNC the LM solves it made
+        (:func:`gnc_solves`: gtsam does not count the LM iterations inside them), None if
+        gtsam's summary of the run could not be read.
     seconds : float
         Wall time of the optimisation only: not building, not the initial and final error.
         For iSAM2 it includes the error evaluation of the convergence test after each update.
@@ -402,17 +410,65 @@ def _gnc(gtsam: Any, problem: GraphProblem, graph: Any, values: Any, barc_sq: fl
     gnc_params = gtsam.GncLMParams(params)
     gnc_params.setLossType(gtsam.GncLossType.TLS)
     gnc_params.setKnownInliers(np.flatnonzero(~robustified).tolist())
+    gnc_params.setVerbosityGNC(gtsam.GncLMParams.Verbosity.SUMMARY)
     initial_error = _truncated_error(graph, values, robustified, barc_sq)
     start = time.perf_counter()
     optimizer = gtsam.GncLMOptimizer(graph, values, gnc_params)
     optimizer.setInlierCostThresholds(barc_sq)
-    result = optimizer.optimize()
+    with _captured_stdout() as summary:
+        result = optimizer.optimize()
     seconds = time.perf_counter() - start
     weights = np.asarray(optimizer.getWeights(), dtype=float)
     outliers = np.sort(edge[robustified & (weights < 0.5)])
     return OptimizeResult(poses_from_values(result, _keys(gtsam, problem.ids)), initial_error,
-                          _truncated_error(graph, result, robustified, barc_sq), None,
-                          seconds, "lm", outliers)
+                          _truncated_error(graph, result, robustified, barc_sq),
+                          gnc_solves(summary[0], gnc_params.maxIterations), seconds, "lm",
+                          outliers)
+
+
+def gnc_solves(summary: str, max_iterations: int) -> int | None:
+    """LM solves of one GNC run, from what gtsam prints at ``Verbosity.SUMMARY``.
+
+    gtsam's ``GncOptimizer::optimize`` makes one LM solve with every weight at 1, then one per
+    step of its loop, and prints the loop index it stopped at (``final iterations: k``; k
+    steps were made if the loop ran out at ``max_iterations``, k + 1 if it converged). It
+    prints ``GNC Optimizer stopped because …`` instead when it stops after the first solve.
+    Its Python binding exposes no count.
+
+    Returns
+    -------
+    int or None
+        None if neither line is there (another gtsam's wording).
+    """
+    found = re.search(r"final iterations: (\d+)", summary)
+    if found is not None:
+        last = int(found.group(1))
+        return 1 + (last + 1 if last < max_iterations else max_iterations)
+    return 1 if "GNC Optimizer stopped because" in summary else None
+
+
+#: File descriptor 1 is the process's: one capture at a time.
+_STDOUT_LOCK = threading.Lock()
+
+
+@contextlib.contextmanager
+def _captured_stdout() -> Iterator[list[str]]:
+    """Whatever is written to file descriptor 1 inside the block (C++ ``std::cout``
+    included), as the one string of the yielded list once the block ends. Other threads'
+    output to it in the meantime is captured too; the runner's workers are single-threaded
+    processes."""
+    with _STDOUT_LOCK, tempfile.TemporaryFile() as sink:
+        sys.stdout.flush()
+        saved = os.dup(1)
+        captured: list[str] = []
+        os.dup2(sink.fileno(), 1)
+        try:
+            yield captured
+        finally:
+            os.dup2(saved, 1)
+            os.close(saved)
+            sink.seek(0)
+            captured.append(sink.read().decode(errors="replace"))
 
 
 def _isam2(gtsam: Any, relinearize_threshold: float, relinearize_skip: int) -> Any:
