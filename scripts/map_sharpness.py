@@ -6,10 +6,10 @@ Usage::
     python scripts/map_sharpness.py results/quickstart --backends gtsam-pose-graph,rbpf
 
 For every shared log (``--logs``, default all six), the map of the log's own reference
-trajectory and the map of each backend's newest run per seed in the results folder
-(``runs/LOG/BACKEND/seed-*/trajectory.tum``) are scored with
-:func:`evaluation.map_entropy.trajectory_map_entropy` (hits within ``--range`` m, 5 cm cells,
-neighbourhoods of 0.125 m). Lower is crisper.
+trajectory and the map of each backend's run per seed that the results folder's comparison
+table takes (the latest finished one, ``runs/LOG/BACKEND/seed-*/trajectory.tum``) are scored
+with :func:`evaluation.map_entropy.trajectory_map_entropy` (hits within ``--range`` m, 5 cm
+cells, neighbourhoods of 0.125 m). Lower is crisper.
 
 A calibration follows: the first backend's seed-0 trajectory with white pose noise of
 ``--jitter`` m (and a fifth of it in rad) in each pose's own frame, seeded. Where the
@@ -30,20 +30,28 @@ import numpy as np
 from backends.rbpf.benchmark import load_log
 from evaluation.map_entropy import jittered, trajectory_map_entropy
 from toolkit.io.tum import read_tum
+from toolkit.report import collect
+from toolkit.runner.store import ResultStore
 
 LOGS = ("intel", "aces", "freiburg-079", "fhw", "freiburg-101", "edmonton")
 
 
-def newest_runs(results: Path, log: str, backend: str) -> list[Path]:
-    """The newest run folder of each seed of ``backend`` on ``log``, by seed."""
-    newest: dict[int, Path] = {}
-    for run in (results / "runs" / log / backend).glob("seed-*"):
-        if not (run / "trajectory.tum").is_file():
-            continue
-        seed = int(run.name.split("-")[1])
-        if seed not in newest or run.stat().st_mtime > newest[seed].stat().st_mtime:
-            newest[seed] = run
-    return [newest[s] for s in sorted(newest)]
+def table_runs(results: Path) -> dict[tuple[str, str], list[Path]]:
+    """The run folders the comparison table of ``results`` takes, by (log, backend), in seed
+    order: the latest finished row per seed (:meth:`ResultStore.rows`), found as the report
+    finds them (:func:`collect.index_run_folders`)."""
+    store = ResultStore(results, create=False)
+    try:
+        rows = store.rows()
+    finally:
+        store.close()
+    folders = collect.index_run_folders(results)
+    runs: dict[tuple[str, str], list[tuple[int, Path]]] = {}
+    for row in rows:
+        folder = folders.get(collect.run_key(row))
+        if row["status"] == "ok" and folder is not None:
+            runs.setdefault((row["dataset"], row["backend"]), []).append((row["seed"], folder.path))
+    return {key: [path for _, path in sorted(found)] for key, found in runs.items()}
 
 
 def equivalent_noise(reference: float, sigmas: list[float], figures: list[float]) -> float | None:
@@ -68,13 +76,14 @@ def main() -> None:
     args = parser.parse_args()
     backends = [b for b in args.backends.split(",") if b]
     sigmas = [0.0] + [float(s) for s in args.jitter.split(",") if s]
+    runs_by_log = table_runs(args.results)
     for name in args.logs.split(","):
         log = load_log(name)
         reference = trajectory_map_entropy(log.scans, log.reference.poses, args.range).mean
         print(f"{name}: reference {reference:.3f}", flush=True)
         first = None
         for backend in backends:
-            runs = newest_runs(args.results, name, backend)
+            runs = runs_by_log.get((name, backend), [])
             if not runs:
                 print(f"  {backend}: no runs")
                 continue

@@ -48,7 +48,8 @@ def test_the_true_poses_give_the_crispest_map_and_noise_blurs_it_in_order():
     rng = np.random.default_rng(1)
     figures = [trajectory_map_entropy(log.scans, truth).mean]
     for sigma in (0.01, 0.03):
-        figures.append(trajectory_map_entropy(log.scans, jittered(truth, sigma, sigma / 5, rng)).mean)
+        noisy = jittered(truth, sigma, sigma / 5, rng)
+        figures.append(trajectory_map_entropy(log.scans, noisy).mean)
     assert figures[0] < figures[1] < figures[2]
     # Moving the whole map rigidly moves only the lattice under it: by a third of what 1 cm
     # of noise does at most.
