@@ -321,6 +321,18 @@ def test_voxel_downsample_and_submap():
     np.testing.assert_allclose(sub, [[1.0, 0.0], [1.0, 1.0]], atol=1e-12)
 
 
+def test_voxel_downsample_is_the_mean_per_cell_in_cell_order():
+    rng = np.random.default_rng(3)
+    pts = rng.uniform([-3.0, -0.4], [2.0, 5.0], size=(2000, 2))
+    lattice = np.array([0.3, 0.8])
+    cells = {}
+    for p, c in zip(pts, np.floor(pts / 0.25 + lattice).astype(int)):
+        cells.setdefault(tuple(c), []).append(p)
+    expected = [np.mean(cells[c], axis=0) for c in sorted(cells)]
+    np.testing.assert_allclose(frontend.voxel_downsample(pts, 0.25, lattice), expected,
+                               rtol=0, atol=1e-12)
+
+
 def test_score_covariance_is_wide_along_a_flat_direction():
     offsets = matching.covariance_lattice(0.4, 0.05, 0.06, 13)
     # A "corridor" along x: the score falls off across it (y) and in theta, not along it.

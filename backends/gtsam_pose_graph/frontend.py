@@ -81,8 +81,11 @@ def voxel_downsample(points: np.ndarray, voxel: float,
         return points.reshape(0, 2)
     scaled = points / voxel if lattice is None else points / voxel + lattice
     cells = np.floor(scaled).astype(np.int64)
-    _, inverse, counts = np.unique(cells, axis=0, return_inverse=True, return_counts=True)
-    inverse = inverse.reshape(-1)
+    cells -= cells.min(axis=0)
+    # One int64 key per cell, row-major in (i, j): the order of np.unique(cells, axis=0),
+    # without its slow sort of rows.
+    keys = cells[:, 0] * (int(cells[:, 1].max()) + 1) + cells[:, 1]
+    _, inverse, counts = np.unique(keys, return_inverse=True, return_counts=True)
     sums = np.column_stack([np.bincount(inverse, points[:, 0]), np.bincount(inverse, points[:, 1])])
     return sums / counts[:, None]
 
