@@ -71,6 +71,8 @@ def test_robust_is_gnc_under_lm_and_cauchy_under_isam2_unless_set():
     assert GtsamPoseGraphConfig(robust="cauchy").robust == "cauchy"
     with pytest.raises(ConfigError, match="robust: gnc needs optimizer: lm"):
         make_backend("gtsam-pose-graph", {"optimizer": "isam2", "robust": "gnc"})
+    with pytest.raises(ConfigError, match="suspect_robust_k needs robust: gnc"):
+        make_backend("gtsam-pose-graph", {"robust": "cauchy", "suspect_robust_k": 1.0})
 
 
 def test_closes_the_loop_and_beats_dead_reckoning(loop, lm):
@@ -96,6 +98,39 @@ def test_a_false_loop_is_dropped_by_gnc_and_wrecks_the_graph_without_it(loop, lm
     # Cauchy 0.51 m: its pull on a 750-sigma outlier bends the chain of 0.1 m fields.
     assert _ate(loop, robust) < clean + 0.01
     assert _ate(loop, plain) > 1.0
+
+
+def _nearly_right_loop(log: Log, i: int, j: int, offset: float):
+    """Key node ``j`` in the frame of key node ``i`` from the reference, moved ``offset`` m
+    along x: a false loop that the chain can bend to."""
+    keys = frontend.select_key_scans(log.odometry, 0.3, 0.3)
+    truth = se2.between(log.reference.poses[keys[i]], log.reference.poses[keys[j]])
+    return (i, j, se2.compose(truth, np.array([offset, 0.0, 0.0])), None)
+
+
+def test_suspect_threshold_drops_a_nearly_right_false_loop_that_gnc_keeps(loop, lm):
+    false = [_nearly_right_loop(loop, 20, 200, 1.0)]
+    kept = _run(loop, injected=false)
+    dropped = _run(loop, injected=false, suspect_robust_k=1.0)
+    # Measured (session 22, seed 0's lattice): GNC alone keeps it, 0.188 m; with the first
+    # pass at 1 sigma it is left out, 0.0169 m (clean: 0.0173 m).
+    assert kept.diagnostics["loops_rejected"] == [] and _ate(loop, kept) > 0.1
+    assert dropped.diagnostics["loops_suspended"] == [[20, 200]]
+    assert dropped.diagnostics["loops_rejected"] == [[20, 200]]
+    assert _ate(loop, dropped) < _ate(loop, lm) + 0.005
+    assert lm.diagnostics["loops_suspended"] == []
+
+
+def test_loops_support_each_other_when_their_cycle_closes():
+    poses = np.column_stack([np.arange(60) * 0.3, np.zeros(60), np.zeros(60)])
+    edges = np.array([[0, 1], [0, 40], [2, 42], [1, 41], [10, 30], [20, 50]])
+    measurements = se2.between(poses[edges[:, 0]], poses[edges[:, 1]])
+    measurements[3, 1] += 0.5  # (1, 41): its neighbours agree with each other, not with it
+    is_loop = np.array([False, True, True, True, True, True])
+    found = frontend.supported_loops(edges, measurements, is_loop, poses, 5, 0.1, 0.03)
+    # (20, 50) has no neighbour; (10, 30) none either; the odometry edge is never a loop.
+    assert found.tolist() == [False, True, True, False, False, False]
+    assert not frontend.supported_loops(edges, measurements, is_loop, poses, 1, 0.1, 0.03)[1]
 
 
 def test_isam2_and_lm_agree(loop, lm, isam2):

@@ -94,7 +94,8 @@ class GtsamPoseGraphBackend(Backend):
         (candidate matches tried), ``loops_accepted``, ``loops`` (``[i, j, score]`` per
         accepted loop), ``loop_verdicts`` (count per verdict, :data:`VERDICTS`),
         ``loops_rejected`` (``[i, j]`` per loop edge that ``robust: gnc`` judged an outlier
-        in the final optimisation; empty under a kernel), ``loops_injected``,
+        in the final optimisation, or left out of it; empty under a kernel),
+        ``loops_suspended`` (those left out: ``suspect_robust_k``), ``loops_injected``,
         ``odometry_fallbacks`` (wheel edge only), ``odometry_retries``,
         ``odometry_velocity_starts`` (consecutive matches kept from the previous key step),
         ``wheel_edges_gated``, ``wheel_scale`` (the last scale applied to the wheel
@@ -297,9 +298,12 @@ class GtsamPoseGraphBackend(Backend):
     def _close_loops(self, graph: GrowingGraph, n: int) -> None:
         """Match node ``n`` against the submaps of its loop candidates; add accepted loops."""
         cfg = self.config
-        edges = np.asarray(graph.edges).reshape(-1, 2)
+        # The loops the latest optimisation left out do not shorten the search either.
+        active = np.ones(len(graph.edges), dtype=bool)
+        active[graph.suspended] = False
+        edges = np.asarray(graph.edges).reshape(-1, 2)[active]
         lengths = np.abs(self._travelled[edges[:, 1]] - self._travelled[edges[:, 0]])
-        is_loop = np.asarray(graph.kinds) == "loop"
+        is_loop = (np.asarray(graph.kinds) == "loop")[active]
         # Candidates: within the radius plus the window that the shortest path (an upper
         # bound of the effective resistance) allows.
         apart = frontend.graph_distances(graph.n, edges, np.where(is_loop, 0.0, lengths), n)

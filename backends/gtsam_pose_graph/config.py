@@ -266,6 +266,21 @@ class GtsamPoseGraphConfig(BackendConfig):
         "%-efficiency value (1.345, 2.3849); DCS its phi in chi-square units, None giving "
         "the paper's 1; GNC the residual in sigma beyond which a loop is an outlier, None "
         "giving 3.368 (the 99 % chi-square quantile for 3 dof, 11.34, square-rooted).")
+    suspect_robust_k: float | None = Field(
+        None, gt=0,
+        description="robust: gnc only; None (the default) turns it off. Before each "
+        "optimisation a first GNC runs with this threshold, sigma. A loop it calls an outlier "
+        "that no other loop supports (frontend.supported_loops: within loop_support_nodes of "
+        "both ends, the cycle within loop_verify_xy and loop_verify_theta) is left out of "
+        "that optimisation and of the loop search's windows, and judged again at the next. "
+        "The edges' covariances are 2.5-4 times too wide (a-posteriori variance factor "
+        "0.07-0.16 on the shared logs), so 1.0 is about the 99 % point of the actual spread. "
+        "With 1.0 a loop 0.5 m off on aces, or 1 m off on the simulated office loop, is "
+        "dropped, which robust_k's 3.368 keeps (session 22).")
+    loop_support_nodes: int = Field(
+        5, ge=1,
+        description="Two loops support each other (suspect_robust_k) when their ends are at "
+        "most this many key nodes apart at both ends.")
     # Optimisation.
     optimizer: Literal["lm", "isam2"] = Field(
         "lm",
@@ -296,4 +311,6 @@ class GtsamPoseGraphConfig(BackendConfig):
         if self.robust == "gnc" and self.optimizer != "lm":
             raise ValueError("robust: gnc needs optimizer: lm (graduated non-convexity "
                              "re-solves the whole graph; iSAM2 takes an M-estimator)")
+        if self.suspect_robust_k is not None and self.robust != "gnc":
+            raise ValueError("suspect_robust_k needs robust: gnc (it is a first GNC pass)")
         return self

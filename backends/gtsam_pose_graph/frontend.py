@@ -3,7 +3,8 @@
 Plain numpy, no gtsam: which log steps become graph nodes (:func:`select_key_scans`), the
 local maps a key scan is matched against (:func:`submap_members`, :func:`submap`,
 :func:`voxel_downsample`), which old nodes a new one may close a loop with
-(:func:`loop_candidates`), and the pose of every log step from the key poses
+(:func:`loop_candidates`) and which loops agree with a neighbour (:func:`supported_loops`),
+and the pose of every log step from the key poses
 (:func:`interpolate_trajectory`). The matching is in :mod:`.matching`.
 """
 
@@ -229,6 +230,50 @@ def loop_candidates(poses: np.ndarray, new: int, radius: float | np.ndarray, min
             if len(picked) == count:
                 break
     return np.asarray(picked, dtype=np.int64)
+
+
+def supported_loops(edges: np.ndarray, measurements: np.ndarray, is_loop: np.ndarray,
+                    poses: np.ndarray, nodes: int, tol_xy: float, tol_theta: float
+                    ) -> np.ndarray:
+    """Which loops another loop agrees with, shape (E,) bool (False for the other edges).
+
+    Loop ``a -> b`` is supported by loop ``a' -> b'`` when ``|a' - a|`` and ``|b' - b|`` are at
+    most ``nodes`` and the cycle closes: ``a -> a'`` and ``b' -> b`` taken from ``poses``
+    (short stretches of chain, where the estimate is good), ``a' -> b'`` from its
+    measurement, and the result within ``tol_xy`` and ``tol_theta`` of the loop's own
+    measurement. This is a cluster of loops in the sense of Latif, Cadena & Neira ("Robust
+    loop closing over time for pose graph SLAM", IJRR 2013), with a pairwise cycle test in
+    place of their cluster-wide one.
+
+    Parameters
+    ----------
+    edges : ndarray of int, shape (E, 2)
+        Node indices ``(a, b)``.
+    measurements : ndarray, shape (E, 3)
+        Pose of ``b`` in the frame of ``a``, m and rad.
+    is_loop : ndarray of bool, shape (E,)
+    poses : ndarray, shape (N, 3)
+        The current estimate.
+    nodes : int
+        How far apart, in nodes, the ends of two loops of one cluster may be.
+    tol_xy, tol_theta : float
+        Cycle tolerance, m and rad.
+    """
+    loops = np.flatnonzero(is_loop)
+    a, b = edges[loops, 0], edges[loops, 1]
+    found = np.zeros(len(edges), dtype=bool)
+    for k, e in enumerate(loops):
+        near = np.flatnonzero((np.abs(a - a[k]) <= nodes) & (np.abs(b - b[k]) <= nodes))
+        near = near[near != k]
+        if near.size == 0:
+            continue
+        start = se2.between(np.broadcast_to(poses[a[k]], (near.size, 3)), poses[a[near]])
+        end = se2.between(poses[b[near]], np.broadcast_to(poses[b[k]], (near.size, 3)))
+        predicted = se2.compose(se2.compose(start, measurements[loops[near]]), end)
+        miss = se2.between(np.broadcast_to(measurements[e], (near.size, 3)), predicted)
+        found[e] = bool(np.any((np.hypot(miss[:, 0], miss[:, 1]) <= tol_xy)
+                               & (np.abs(miss[:, 2]) <= tol_theta)))
+    return found
 
 
 def interpolate_trajectory(odometry: np.ndarray, keys: np.ndarray, key_poses: np.ndarray,

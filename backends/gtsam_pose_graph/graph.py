@@ -14,6 +14,7 @@ from typing import Any
 import numpy as np
 
 from backends.gtsam_pose_graph.config import GtsamPoseGraphConfig
+from backends.gtsam_pose_graph.frontend import supported_loops
 from backends.gtsam_pose_graph.incremental import IncrementalGraph
 from backends.gtsam_pose_graph.optimizer import GraphProblem, graph_error, optimize
 
@@ -44,6 +45,8 @@ class GrowingGraph:
         self.information: list[np.ndarray] = []
         self.kinds: list[str] = []
         self.n, self.loops_pending, self.optimizations = 0, 0, 0
+        self.suspended = np.zeros(0, dtype=np.int64)
+        """Edge indices of the loops the latest optimisation left out (:meth:`suspects`)."""
         self.isam = None
         if config.optimizer == "isam2":
             self.isam = IncrementalGraph(robust=config.robust, robust_k=config.robust_k,
@@ -89,17 +92,37 @@ class GrowingGraph:
                             np.asarray(self.information).reshape(-1, 3, 3), self.kinds)
 
     def optimize(self) -> dict[str, Any]:
-        """Batch LM (or GNC over LM) from the current estimate; returns its figures, with
-        ``loops_rejected``: the loop edges (i, j) that GNC judged outliers (empty for a
-        kernel)."""
+        """Batch LM (or GNC over LM) from the current estimate, without the loops that
+        :meth:`suspects` leaves out; returns its figures, with ``loops_rejected``: the loop
+        edges (i, j) that GNC judged outliers or that were left out (empty for a kernel),
+        and ``loops_suspended``: those left out."""
         problem = self.problem(self.poses[: self.n])
-        result = optimize(problem, "lm", self.config.robust, self.config.robust_k)
+        self.suspended = self.suspects(problem)
+        kept = np.setdiff1d(np.arange(len(problem.edges)), self.suspended)
+        result = optimize(_with_edges(problem, kept), "lm", self.config.robust,
+                          self.config.robust_k)
         self.poses[: self.n] = result.poses
         self.optimizations += 1
         self.loops_pending = 0
+        rejected = np.sort(np.concatenate([self.suspended, kept[result.outliers]]))
         return {"iterations": result.iterations, "final_error": result.final_error,
                 "optimize_seconds": result.seconds,
-                "loops_rejected": problem.edges[result.outliers].tolist()}
+                "loops_rejected": problem.edges[rejected].tolist(),
+                "loops_suspended": problem.edges[self.suspended].tolist()}
+
+    def suspects(self, problem: GraphProblem) -> np.ndarray:
+        """Edge indices (S,) of the loops to leave out of this optimisation: those that GNC
+        with ``suspect_robust_k`` calls outliers and no other loop supports
+        (:func:`~.frontend.supported_loops`). Empty when ``suspect_robust_k`` is None."""
+        cfg = self.config
+        if cfg.suspect_robust_k is None or not np.any(problem.kinds == "loop"):
+            return np.zeros(0, dtype=np.int64)
+        outliers = optimize(problem, "lm", "gnc", cfg.suspect_robust_k).outliers
+        supported = supported_loops(problem.edges, problem.measurements,
+                                    problem.kinds == "loop", problem.poses,
+                                    cfg.loop_support_nodes, cfg.loop_verify_xy,
+                                    cfg.loop_verify_theta)
+        return outliers[~supported[outliers]]
 
     def finish(self) -> dict[str, Any]:
         """Final optimisation (LM) or the iSAM2 estimate; the graph error before and after."""
@@ -107,10 +130,18 @@ class GrowingGraph:
             figures = self.optimize()
         else:
             figures = {"iterations": self.optimizations, "optimize_seconds": None,
-                       "final_error": self.error(self.poses[: self.n]), "loops_rejected": []}
+                       "final_error": self.error(self.poses[: self.n]), "loops_rejected": [],
+                       "loops_suspended": []}
         figures["initial_error"] = self.error(self.guesses[: self.n])
         return figures
 
     def error(self, poses: np.ndarray) -> float:
         """gtsam's graph error at ``poses`` (V, 3), robust loss included."""
         return graph_error(self.problem(poses), self.config.robust, self.config.robust_k)
+
+
+def _with_edges(problem: GraphProblem, edges: np.ndarray) -> GraphProblem:
+    """``problem`` with only the edges of index ``edges`` (K,), in their order."""
+    return GraphProblem(problem.ids, problem.poses, problem.edges[edges],
+                        problem.measurements[edges], problem.information[edges],
+                        problem.kinds[edges], problem.prior_index, problem.prior_information)
