@@ -131,6 +131,9 @@ def test_loops_support_each_other_when_their_cycle_closes():
     # (20, 50) has no neighbour; (10, 30) none either; the odometry edge is never a loop.
     assert found.tolist() == [False, True, True, False, False, False]
     assert not frontend.supported_loops(edges, measurements, is_loop, poses, 1, 0.1, 0.03)[1]
+    judged = frontend.supported_loops(edges, measurements, is_loop, poses, 5, 0.1, 0.03,
+                                      judged=np.array([1, 3]))
+    assert judged.tolist() == [False, True, False, False, False, False]  # (2, 42) not judged
 
 
 def test_isam2_and_lm_agree(loop, lm, isam2):

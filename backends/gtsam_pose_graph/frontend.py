@@ -233,9 +233,10 @@ def loop_candidates(poses: np.ndarray, new: int, radius: float | np.ndarray, min
 
 
 def supported_loops(edges: np.ndarray, measurements: np.ndarray, is_loop: np.ndarray,
-                    poses: np.ndarray, nodes: int, tol_xy: float, tol_theta: float
-                    ) -> np.ndarray:
-    """Which loops another loop agrees with, shape (E,) bool (False for the other edges).
+                    poses: np.ndarray, nodes: int, tol_xy: float, tol_theta: float,
+                    judged: np.ndarray | None = None) -> np.ndarray:
+    """Which loops another loop agrees with, shape (E,) bool (False for the other edges and
+    for the loops not ``judged``).
 
     Loop ``a -> b`` is supported by loop ``a' -> b'`` when ``|a' - a|`` and ``|b' - b|`` are at
     most ``nodes`` and the cycle closes: ``a -> a'`` and ``b' -> b`` taken from ``poses``
@@ -258,11 +259,16 @@ def supported_loops(edges: np.ndarray, measurements: np.ndarray, is_loop: np.nda
         How far apart, in nodes, the ends of two loops of one cluster may be.
     tol_xy, tol_theta : float
         Cycle tolerance, m and rad.
+    judged : ndarray of int, optional
+        Edge indices of the loops to judge (every loop may still support them); default
+        every loop.
     """
     loops = np.flatnonzero(is_loop)
     a, b = edges[loops, 0], edges[loops, 1]
     found = np.zeros(len(edges), dtype=bool)
-    for k, e in enumerate(loops):
+    rows = np.arange(len(loops)) if judged is None else np.flatnonzero(np.isin(loops, judged))
+    for k in rows.tolist():
+        e = loops[k]
         near = np.flatnonzero((np.abs(a - a[k]) <= nodes) & (np.abs(b - b[k]) <= nodes))
         near = near[near != k]
         if near.size == 0:

@@ -99,8 +99,8 @@ class GrowingGraph:
         problem = self.problem(self.poses[: self.n])
         self.suspended = self.suspects(problem)
         kept = np.setdiff1d(np.arange(len(problem.edges)), self.suspended)
-        result = optimize(_with_edges(problem, kept), "lm", self.config.robust,
-                          self.config.robust_k)
+        optimised = _with_edges(problem, kept) if self.suspended.size else problem
+        result = optimize(optimised, "lm", self.config.robust, self.config.robust_k)
         self.poses[: self.n] = result.poses
         self.optimizations += 1
         self.loops_pending = 0
@@ -121,7 +121,7 @@ class GrowingGraph:
         supported = supported_loops(problem.edges, problem.measurements,
                                     problem.kinds == "loop", problem.poses,
                                     cfg.loop_support_nodes, cfg.loop_verify_xy,
-                                    cfg.loop_verify_theta)
+                                    cfg.loop_verify_theta, judged=outliers)
         return outliers[~supported[outliers]]
 
     def finish(self) -> dict[str, Any]:
