@@ -121,6 +121,30 @@ def test_suspect_threshold_drops_a_nearly_right_false_loop_that_gnc_keeps(loop, 
     assert lm.diagnostics["loops_suspended"] == []
 
 
+def _straight_chain(config: GtsamPoseGraphConfig, nodes: int):
+    """A GrowingGraph of ``nodes`` key nodes 0.3 m apart along x, tied by exact odometry."""
+    from backends.gtsam_pose_graph.graph import GrowingGraph
+
+    graph, step = GrowingGraph(config, np.zeros(3), nodes), np.array([0.3, 0.0, 0.0])
+    for n in range(1, nodes):
+        graph.add_node(se2.compose(graph.poses[n - 1], step))
+        graph.add_edge(n - 1, n, step, np.diag([1e4, 1e4, 1e5]), "odometry")
+    return graph
+
+
+def test_the_graph_errors_leave_out_the_suspended_loop():
+    from backends.gtsam_pose_graph.optimizer import graph_error
+
+    config = GtsamPoseGraphConfig(suspect_robust_k=1.0, optimize_every=0)
+    graph = _straight_chain(config, 30)
+    graph.add_edge(0, 25, np.array([8.5, 0.0, 0.0]), np.diag([1e4, 1e4, 1e5]), "loop")
+    figures = graph.finish()  # the loop is 1 m off and has no neighbour: left out
+    assert figures["loops_suspended"] == [[0, 25]]
+    chain_alone = graph_error(_straight_chain(config, 30).problem(), "gnc")
+    assert figures["initial_error"] == pytest.approx(chain_alone, abs=1e-9)
+    assert figures["final_error"] <= figures["initial_error"] + 1e-9
+
+
 def test_loops_support_each_other_when_their_cycle_closes():
     poses = np.column_stack([np.arange(60) * 0.3, np.zeros(60), np.zeros(60)])
     edges = np.array([[0, 1], [0, 40], [2, 42], [1, 41], [10, 30], [20, 50]])

@@ -101,7 +101,8 @@ class GtsamPoseGraphBackend(Backend):
         ``wheel_edges_gated``, ``wheel_scale`` (the last scale applied to the wheel
         odometry, 1 if none), ``optimizations``, ``iterations`` (of the final optimisation:
         LM's iterations, GNC's LM solves; under iSAM2 its updates), ``initial_error`` and
-        ``final_error`` (gtsam's graph error at the front end's poses and at the result),
+        ``final_error`` (gtsam's graph error at the front end's poses and at the result,
+        both over the edges of the final optimisation),
         ``submap_lattice`` (the lattice offset, cells),
         ``scans_refined`` (with ``interpolation: match``: scans between keys whose match was
         kept),

@@ -99,8 +99,8 @@ class GrowingGraph:
         problem = self.problem(self.poses[: self.n])
         self.suspended = self.suspects(problem)
         kept = np.setdiff1d(np.arange(len(problem.edges)), self.suspended)
-        optimised = _with_edges(problem, kept) if self.suspended.size else problem
-        result = optimize(optimised, "lm", self.config.robust, self.config.robust_k)
+        result = optimize(self._without_suspended(problem), "lm", self.config.robust,
+                          self.config.robust_k)
         self.poses[: self.n] = result.poses
         self.optimizations += 1
         self.loops_pending = 0
@@ -136,8 +136,16 @@ class GrowingGraph:
         return figures
 
     def error(self, poses: np.ndarray) -> float:
-        """gtsam's graph error at ``poses`` (V, 3), robust loss included."""
-        return graph_error(self.problem(poses), self.config.robust, self.config.robust_k)
+        """gtsam's graph error at ``poses`` (V, 3), robust loss included, over the edges of
+        the latest optimisation (the loops it left out are not counted)."""
+        return graph_error(self._without_suspended(self.problem(poses)), self.config.robust,
+                           self.config.robust_k)
+
+    def _without_suspended(self, problem: GraphProblem) -> GraphProblem:
+        """``problem`` without the edges in :attr:`suspended` (itself if there are none)."""
+        if not self.suspended.size:
+            return problem
+        return _with_edges(problem, np.setdiff1d(np.arange(len(problem.edges)), self.suspended))
 
 
 def _with_edges(problem: GraphProblem, edges: np.ndarray) -> GraphProblem:
