@@ -14,6 +14,8 @@ from pydantic import ValidationError
 import backends.gtsam_pose_graph  # noqa: F401  (registers "gtsam-pose-graph")
 from backends.gtsam_pose_graph import (
     GtsamPoseGraphBackend, GtsamPoseGraphConfig, frontend, matching, refine)
+from backends.gtsam_pose_graph.graph import GrowingGraph
+from backends.gtsam_pose_graph.optimizer import graph_error
 from evaluation.ate import ate
 from toolkit import se2
 from toolkit.errors import ConfigError, MissingDependencyError, NotApplicableError
@@ -123,8 +125,6 @@ def test_suspect_threshold_drops_a_nearly_right_false_loop_that_gnc_keeps(loop, 
 
 def _straight_chain(config: GtsamPoseGraphConfig, nodes: int):
     """A GrowingGraph of ``nodes`` key nodes 0.3 m apart along x, tied by exact odometry."""
-    from backends.gtsam_pose_graph.graph import GrowingGraph
-
     graph, step = GrowingGraph(config, np.zeros(3), nodes), np.array([0.3, 0.0, 0.0])
     for n in range(1, nodes):
         graph.add_node(se2.compose(graph.poses[n - 1], step))
@@ -133,8 +133,6 @@ def _straight_chain(config: GtsamPoseGraphConfig, nodes: int):
 
 
 def test_the_graph_errors_leave_out_the_suspended_loop():
-    from backends.gtsam_pose_graph.optimizer import graph_error
-
     config = GtsamPoseGraphConfig(suspect_robust_k=1.0, optimize_every=0)
     graph = _straight_chain(config, 30)
     graph.add_edge(0, 25, np.array([8.5, 0.0, 0.0]), np.diag([1e4, 1e4, 1e5]), "loop")
