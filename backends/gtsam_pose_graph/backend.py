@@ -300,11 +300,10 @@ class GtsamPoseGraphBackend(Backend):
         """Match node ``n`` against the submaps of its loop candidates; add accepted loops."""
         cfg = self.config
         # The loops the latest optimisation left out do not shorten the search either.
-        active = np.ones(len(graph.edges), dtype=bool)
-        active[graph.suspended] = False
-        edges = np.asarray(graph.edges).reshape(-1, 2)[active]
+        kept = graph.kept_edges()
+        edges = np.asarray(graph.edges).reshape(-1, 2)[kept]
         lengths = np.abs(self._travelled[edges[:, 1]] - self._travelled[edges[:, 0]])
-        is_loop = (np.asarray(graph.kinds) == "loop")[active]
+        is_loop = (np.asarray(graph.kinds) == "loop")[kept]
         # Candidates: within the radius plus the window that the shortest path (an upper
         # bound of the effective resistance) allows.
         apart = frontend.graph_distances(graph.n, edges, np.where(is_loop, 0.0, lengths), n)

@@ -98,7 +98,7 @@ class GrowingGraph:
         and ``loops_suspended``: those left out."""
         problem = self.problem(self.poses[: self.n])
         self.suspended = self.suspects(problem)
-        kept = self._kept_edges(len(problem.edges))
+        kept = self.kept_edges()
         result = optimize(self._without_suspended(problem), "lm", self.config.robust,
                           self.config.robust_k)
         self.poses[: self.n] = result.poses
@@ -141,15 +141,15 @@ class GrowingGraph:
         return graph_error(self._without_suspended(self.problem(poses)), self.config.robust,
                            self.config.robust_k)
 
-    def _kept_edges(self, count: int) -> np.ndarray:
-        """Indices (K,) of the ``count`` edges that are not in :attr:`suspended`."""
-        return np.setdiff1d(np.arange(count), self.suspended)
+    def kept_edges(self) -> np.ndarray:
+        """Indices (K,) of the edges that are not in :attr:`suspended`, increasing."""
+        return np.setdiff1d(np.arange(len(self.edges)), self.suspended)
 
     def _without_suspended(self, problem: GraphProblem) -> GraphProblem:
         """``problem`` without the edges in :attr:`suspended` (itself if there are none)."""
         if not self.suspended.size:
             return problem
-        return _with_edges(problem, self._kept_edges(len(problem.edges)))
+        return _with_edges(problem, self.kept_edges())
 
 
 def _with_edges(problem: GraphProblem, edges: np.ndarray) -> GraphProblem:
