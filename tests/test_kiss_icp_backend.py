@@ -13,7 +13,7 @@ import backends.kiss_icp_odometry  # noqa: F401  (registers "kiss-icp")
 from backends.kiss_icp_odometry import (
     KissICPBackend, KissICPConfig, lift_scans, matrix_to_pose, pose_to_matrix)
 from backends.kiss_icp_odometry.backend import kiss_config, make_kiss_icp, register_frame
-from backends.kiss_icp_odometry.benchmark import direct_poses
+from backends.kiss_icp_odometry.benchmark import direct_poses, paired_overhead
 from evaluation.ate import ate
 from helpers import ROOT
 from toolkit import se2
@@ -96,6 +96,18 @@ def test_backend_poses_are_kiss_icps_loop_from_the_initial_pose(loop, mode):
     np.testing.assert_allclose(estimate.trajectory.poses[:, :2], theirs[:, :2], atol=1e-9)
     np.testing.assert_allclose(se2.wrap_angle(estimate.trajectory.poses[:, 2] - theirs[:, 2]),
                                0.0, atol=1e-12)
+
+
+def test_benchmark_overhead_is_taken_within_each_pair():
+    # The machine slows down threefold after the first pair; each pair is 5 % apart.
+    backend, direct = [1.05, 3.15, 3.15], [1.0, 3.0, 3.0]
+    assert paired_overhead(backend, direct) == pytest.approx(0.05)
+    # It slows down within the second pair: one pair is outvoted. The ratio of the median
+    # times would say -65 %.
+    backend, direct = [1.05, 1.05, 3.15], [1.0, 3.0, 3.0]
+    assert paired_overhead(backend, direct) == pytest.approx(0.05)
+    with pytest.raises(ValueError):
+        paired_overhead([1.0, 2.0], [1.0])
 
 
 def test_config_rejects_unknown_and_inconsistent_fields():

@@ -28,7 +28,7 @@ from toolkit.types import Log
 logger = logging.getLogger(__name__)
 
 LOG_FILE = "intel-corrected.log.gz"
-REPEATS = 3
+REPEATS = 7
 
 
 def load_benchmark_log() -> Log:
@@ -63,6 +63,23 @@ def direct_poses(frames: list[np.ndarray], odometry: np.ndarray | None,
     return poses
 
 
+def paired_overhead(backend_s: list[float], direct_s: list[float]) -> float:
+    """Median over back-to-back pairs of ``backend / direct``, minus 1.
+
+    Parameters
+    ----------
+    backend_s, direct_s : list of float, length R
+        Seconds of repeat r on each side, run one right after the other.
+
+    Returns
+    -------
+    float
+        The relative overhead of the backend, e.g. 0.05 for 5 %.
+    """
+    ratios = [b / d for b, d in zip(backend_s, direct_s, strict=True)]
+    return statistics.median(ratios) - 1.0
+
+
 @register_benchmark("kiss-icp", "the kiss-icp backend on 500 intel scans; overhead over calling "
                     "kiss-icp directly on the same points")
 def bench_kiss_icp_overhead(n_scans: int = 500, config: KissICPConfig | None = None,
@@ -76,13 +93,15 @@ def bench_kiss_icp_overhead(n_scans: int = 500, config: KissICPConfig | None = N
     config : KissICPConfig, optional
         Default: the backend's defaults (odometry guess).
     repeats : int
-        Interleaved repeats (backend, direct, backend, ...); each figure is their median.
+        Interleaved repeats (backend, direct, backend, ...). Each time is their median; the
+        overheads are the median of the ratio within each back-to-back pair, so that a
+        machine whose speed drifts between pairs does not show as overhead.
 
     Returns
     -------
     dict
-        ``backend_s``, ``direct_s`` (wall seconds), ``overhead`` (``backend_s / direct_s -
-        1``), the same in process CPU time (``backend_cpu_s``, ``direct_cpu_s``,
+        ``backend_s``, ``direct_s`` (wall seconds), ``overhead`` (the median over the
+        pairs of backend time / direct time, minus 1), the same in process CPU time (``backend_cpu_s``, ``direct_cpu_s``,
         ``cpu_overhead``; steadier on a shared machine), ``scans``, ``initial_guess``, and
         ``max_pose_difference`` (largest difference of x, y or theta between the two
         trajectories, rounding only).
@@ -113,9 +132,9 @@ def bench_kiss_icp_overhead(n_scans: int = 500, config: KissICPConfig | None = N
               "direct_cpu_s": statistics.median(cpu["direct"]),
               "scans": len(log), "initial_guess": config.initial_guess,
               "max_pose_difference": float(np.abs(diff).max())}
-    result["overhead"] = result["backend_s"] / result["direct_s"] - 1.0
-    result["cpu_overhead"] = result["backend_cpu_s"] / result["direct_cpu_s"] - 1.0
-    logger.info("kiss-icp on %d intel scans: backend %.3f s, direct %.3f s (%+.1f %%)",
+    result["overhead"] = paired_overhead(wall["backend"], wall["direct"])
+    result["cpu_overhead"] = paired_overhead(cpu["backend"], cpu["direct"])
+    logger.info("kiss-icp on %d intel scans: backend %.3f s, direct %.3f s (%+.1f %% over pairs)",
                 len(log), result["backend_s"], result["direct_s"], 100 * result["overhead"])
     return result
 
