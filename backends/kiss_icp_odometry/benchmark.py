@@ -100,9 +100,9 @@ def bench_kiss_icp_overhead(n_scans: int = 500, config: KissICPConfig | None = N
     Returns
     -------
     dict
-        ``backend_s``, ``direct_s`` (wall seconds), ``overhead`` (the median over the
-        pairs of backend time / direct time, minus 1), the same in process CPU time (``backend_cpu_s``, ``direct_cpu_s``,
-        ``cpu_overhead``; steadier on a shared machine), ``scans``, ``initial_guess``, and
+        ``backend_s``, ``direct_s`` (wall seconds), ``overhead`` (:func:`paired_overhead`
+        of the wall times), the same in process CPU time (``backend_cpu_s``,
+        ``direct_cpu_s``, ``cpu_overhead``), ``scans``, ``initial_guess``, and
         ``max_pose_difference`` (largest difference of x, y or theta between the two
         trajectories, rounding only).
     """
